@@ -1,0 +1,14 @@
+//! # cppo-sim
+//!
+//! A fast, number-exact Rust port of the highway-env 1.12.1 unsignalized intersection:
+//! road network, kinematic bicycle vehicles, lane-following controllers, IDM/MOBIL traffic
+//! with right-of-way regulation, rotated-rectangle collisions, and a world step that
+//! receives all the state it touches explicitly.
+//!
+//! Data flow: [`road`] (lanes, graph) → [`vehicle`] (state and per-vehicle logic) →
+//! [`world`] (one simulation frame, one policy step) → [`episode`] (recorded episodes
+//! and their replay, the conformance check).
+
+pub mod math;
+pub mod road;
+pub mod vehicle;

@@ -1,0 +1,171 @@
+//! Small numeric helpers shared by the whole simulator.
+//!
+//! They follow highway-env's `utils.py` operation for operation (same formulas, same
+//! order), so that results agree with the Python package to the last few ULPs.
+
+use serde::{Deserialize, Serialize};
+use std::ops::{Add, AddAssign, Mul, Neg, Sub};
+
+/// A 2-D vector in the world frame (metres or m/s). The world frame is highway-env's
+/// screen frame: +x to the right, **+y downwards**.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(from = "[f64; 2]", into = "[f64; 2]")]
+pub struct Vec2 {
+    pub x: f64,
+    pub y: f64,
+}
+
+impl Vec2 {
+    pub const ZERO: Vec2 = Vec2 { x: 0.0, y: 0.0 };
+
+    #[inline]
+    pub const fn new(x: f64, y: f64) -> Self {
+        Vec2 { x, y }
+    }
+
+    /// Unit vector of heading `h` (radians).
+    #[inline]
+    pub fn from_heading(h: f64) -> Self {
+        Vec2::new(h.cos(), h.sin())
+    }
+
+    #[inline]
+    pub fn dot(self, o: Vec2) -> f64 {
+        self.x * o.x + self.y * o.y
+    }
+
+    /// Euclidean norm, computed as `sqrt(x² + y²)` like `np.linalg.norm` on a 2-vector.
+    #[inline]
+    pub fn norm(self) -> f64 {
+        (self.x * self.x + self.y * self.y).sqrt()
+    }
+
+    #[inline]
+    pub fn is_finite(self) -> bool {
+        self.x.is_finite() && self.y.is_finite()
+    }
+}
+
+impl From<[f64; 2]> for Vec2 {
+    fn from(a: [f64; 2]) -> Self {
+        Vec2::new(a[0], a[1])
+    }
+}
+
+impl From<Vec2> for [f64; 2] {
+    fn from(v: Vec2) -> Self {
+        [v.x, v.y]
+    }
+}
+
+impl Add for Vec2 {
+    type Output = Vec2;
+    #[inline]
+    fn add(self, o: Vec2) -> Vec2 {
+        Vec2::new(self.x + o.x, self.y + o.y)
+    }
+}
+
+impl AddAssign for Vec2 {
+    #[inline]
+    fn add_assign(&mut self, o: Vec2) {
+        self.x += o.x;
+        self.y += o.y;
+    }
+}
+
+impl Sub for Vec2 {
+    type Output = Vec2;
+    #[inline]
+    fn sub(self, o: Vec2) -> Vec2 {
+        Vec2::new(self.x - o.x, self.y - o.y)
+    }
+}
+
+impl Mul<f64> for Vec2 {
+    type Output = Vec2;
+    #[inline]
+    fn mul(self, k: f64) -> Vec2 {
+        Vec2::new(self.x * k, self.y * k)
+    }
+}
+
+impl Mul<Vec2> for f64 {
+    type Output = Vec2;
+    #[inline]
+    fn mul(self, v: Vec2) -> Vec2 {
+        Vec2::new(self * v.x, self * v.y)
+    }
+}
+
+impl Neg for Vec2 {
+    type Output = Vec2;
+    #[inline]
+    fn neg(self) -> Vec2 {
+        Vec2::new(-self.x, -self.y)
+    }
+}
+
+/// Python's floored float modulo `a % b` (the result takes the sign of `b`).
+#[inline]
+pub fn py_mod(a: f64, b: f64) -> f64 {
+    let m = a % b;
+    if m != 0.0 && ((b < 0.0) != (m < 0.0)) {
+        m + b
+    } else {
+        m
+    }
+}
+
+/// `wrap_to_pi(x) = ((x + π) mod 2π) − π` with the floored modulo; result in [−π, π).
+#[inline]
+pub fn wrap_to_pi(x: f64) -> f64 {
+    py_mod(x + std::f64::consts::PI, 2.0 * std::f64::consts::PI) - std::f64::consts::PI
+}
+
+/// highway-env's `not_zero`: `x` if |x| > 0.01, otherwise ±0.01 with the sign of `x`
+/// (+0.01 for x = 0). Guards divisions by speeds and gaps.
+#[inline]
+pub fn not_zero(x: f64) -> f64 {
+    const EPS: f64 = 0.01;
+    if x.abs() > EPS {
+        x
+    } else if x >= 0.0 {
+        EPS
+    } else {
+        -EPS
+    }
+}
+
+/// Linear map of `v` from [a0, a1] to [b0, b1], without clipping.
+#[inline]
+pub fn lmap(v: f64, a: [f64; 2], b: [f64; 2]) -> f64 {
+    b[0] + (v - a[0]) * (b[1] - b[0]) / (a[1] - a[0])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn wrap_is_floored_and_half_open() {
+        assert_eq!(wrap_to_pi(PI), -PI);
+        assert!((wrap_to_pi(-PI - 0.1) - (PI - 0.1)).abs() < 1e-12);
+        assert!((wrap_to_pi(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
+        assert_eq!(wrap_to_pi(0.0), 0.0);
+    }
+
+    #[test]
+    fn py_mod_takes_sign_of_divisor() {
+        assert_eq!(py_mod(-0.25, 1.0), 0.75);
+        assert_eq!(py_mod(1.25, 1.0), 0.25);
+    }
+
+    #[test]
+    fn not_zero_keeps_sign() {
+        assert_eq!(not_zero(0.0), 0.01);
+        assert_eq!(not_zero(-0.001), -0.01);
+        assert_eq!(not_zero(0.5), 0.5);
+    }
+}
