@@ -258,7 +258,9 @@ impl Lane {
             return false;
         }
         let (s, r) = self.local_coordinates(p);
-        r.abs() <= 2.0 * self.width_at(s) && 0.0 <= s && s < self.length_m + LANE_TEST_VEHICLE_LENGTH_M
+        r.abs() <= 2.0 * self.width_at(s)
+            && 0.0 <= s
+            && s < self.length_m + LANE_TEST_VEHICLE_LENGTH_M
     }
 
     /// Whether `p` is past the end of the lane minus half a vehicle: s > L − 2.5.
@@ -287,6 +289,24 @@ impl Lane {
         r.abs() + (s - self.length_m).max(0.0) + (0.0 - s).max(0.0) + heading_weight * angle
     }
 
+    /// A lower bound of [`Lane::distance_with_heading`] for every heading, without
+    /// trigonometry: for a straight lane the partial sum |r| + max(s − L, 0) + max(−s, 0)
+    /// (which is [`Lane::distance`] itself), for an arc |r| alone. It is computed with the
+    /// very operations of the full distance, whose remaining terms are ≥ 0 and whose
+    /// rounding is monotone, so `distance_lower_bound(p) <= distance_with_heading(p, h, w)`
+    /// holds bit for bit (w ≥ 0). Lets the closest-lane search skip far lanes exactly.
+    #[inline]
+    pub fn distance_lower_bound(&self, p: Vec2) -> f64 {
+        match self.geometry {
+            LaneGeometry::Straight { .. } => self.distance(p),
+            LaneGeometry::Circular { center, radius, .. } => {
+                // `local_coordinates`' r, without the phase.
+                let delta = p - center;
+                (self.arc_direction * (radius - delta.norm())).abs()
+            }
+        }
+    }
+
     /// Heading of `h` relative to the lane at s, wrapped to [−π, π).
     #[inline]
     pub fn local_angle(&self, h: f64, s: f64) -> f64 {
@@ -297,6 +317,11 @@ impl Lane {
     pub fn straight_direction(&self) -> Vec2 {
         self.direction
     }
+
+    /// Unit lateral direction (the driver's right) of a straight lane (zero for arcs).
+    pub fn straight_direction_lateral(&self) -> Vec2 {
+        self.direction_lateral
+    }
 }
 
 #[cfg(test)]
@@ -306,7 +331,12 @@ mod tests {
 
     #[test]
     fn straight_lane_round_trips_local_coordinates() {
-        let lane = Lane::straight(Vec2::new(2.0, 111.0), Vec2::new(2.0, 11.0), 4.0, [LineType::Striped, LineType::Continuous]);
+        let lane = Lane::straight(
+            Vec2::new(2.0, 111.0),
+            Vec2::new(2.0, 11.0),
+            4.0,
+            [LineType::Striped, LineType::Continuous],
+        );
         assert_eq!(lane.length_m, 100.0);
         let p = lane.position(30.0, 1.5);
         let (s, r) = lane.local_coordinates(p);
@@ -318,7 +348,15 @@ mod tests {
 
     #[test]
     fn circular_lane_matches_spec_length_and_heading() {
-        let lane = Lane::circular(Vec2::new(11.0, 11.0), 9.0, PI, 1.5 * PI, true, 4.0, [LineType::None, LineType::Continuous]);
+        let lane = Lane::circular(
+            Vec2::new(11.0, 11.0),
+            9.0,
+            PI,
+            1.5 * PI,
+            true,
+            4.0,
+            [LineType::None, LineType::Continuous],
+        );
         assert!((lane.length_m - 9.0 * PI / 2.0).abs() < 1e-12);
         assert!((lane.heading_at(0.0) - 1.5 * PI).abs() < 1e-12);
         let p = lane.position(5.0, -0.5);
@@ -328,7 +366,12 @@ mod tests {
 
     #[test]
     fn lane_tests_use_vehicle_length_margins() {
-        let lane = Lane::straight(Vec2::new(0.0, 0.0), Vec2::new(100.0, 0.0), 4.0, [LineType::None; 2]);
+        let lane = Lane::straight(
+            Vec2::new(0.0, 0.0),
+            Vec2::new(100.0, 0.0),
+            4.0,
+            [LineType::None; 2],
+        );
         assert!(lane.on_lane(Vec2::new(-5.0, 0.0), 0.0));
         assert!(!lane.on_lane(Vec2::new(105.0, 0.0), 0.0));
         assert!(lane.after_end(Vec2::new(97.6, 0.0)));
