@@ -42,7 +42,7 @@ struct Candidate {
     lane: u16,
 }
 
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub(crate) struct LaneGrid {
     origin: Vec2,
     inv_cell_m: f64,
@@ -51,6 +51,18 @@ pub(crate) struct LaneGrid {
     /// Candidates of cell (i, j) are `candidates[cell_start[j·nx + i]..cell_start[j·nx + i + 1]]`.
     cell_start: Vec<u32>,
     candidates: Vec<Candidate>,
+}
+
+/// A summary: the cell table is thousands of entries.
+impl std::fmt::Debug for LaneGrid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LaneGrid")
+            .field("origin", &self.origin)
+            .field("cell_m", &(1.0 / self.inv_cell_m))
+            .field("cells", &(self.nx, self.ny))
+            .field("candidates", &self.candidates.len())
+            .finish()
+    }
 }
 
 /// Euclidean distance from `p` to the centre line of a straight lane, or to the whole
