@@ -1,0 +1,169 @@
+//! Benchmarks (harness = false):
+//!
+//! * `timing`: one full PPO training step (actor and critic forward, PPO losses, backward, global
+//!   gradient clipping, both Adam steps) of the paper's networks (obs 105, actor 128 → 5,
+//!   critic 64 → 1) at minibatch 64 and 512, and one rollout inference (8 rows).
+//! * `cartpole`: PPO on CartPole-v1 for seeds 0..5 with `PpoConfig::cartpole()`, evaluating the
+//!   greedy policy on 100 episodes every 5,120 steps; reports the first step at which the mean
+//!   return reached 475 and the final evaluation after the last whole update within 100,000 steps (99,840).
+//!
+//! `cargo bench -p cppo-ppo --bench ppo_bench [-- timing|cartpole]` (both by default); add
+//! `--features matrixmultiply` to time the other matrix-product backend.
+
+use cppo_ppo::ppo_loss::{log_softmax, policy_loss_and_grad, value_loss_and_grad};
+use cppo_ppo::{
+    evaluate, ActionMode, Activation, Adam, AdamParams, CartPoleVecEnv, MlpActorCritic, ParamGroup,
+    Policy, PolicyValueNet, PpoConfig, Progress, Trainer, VecEnv,
+};
+use rand::{Rng, SeedableRng};
+use std::time::Instant;
+
+const OBS_DIM: usize = 105;
+const NUM_ACTIONS: usize = 5;
+
+fn train_step_ms(batch: usize, iterations: usize) -> f64 {
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+    let mut net = MlpActorCritic::new(OBS_DIM, NUM_ACTIONS, &[128], &[64], Activation::Tanh, &mut rng);
+    let obs: Vec<f32> = (0..batch * OBS_DIM).map(|_| rng.gen_range(-1.0..1.0)).collect();
+    let actions: Vec<u32> = (0..batch).map(|_| rng.gen_range(0..NUM_ACTIONS as u32)).collect();
+    let advantages: Vec<f32> = (0..batch).map(|_| rng.gen_range(-1.0..1.0)).collect();
+    let returns: Vec<f32> = (0..batch).map(|_| rng.gen_range(-1.0..1.0)).collect();
+    let mut logits = vec![0.0; batch * NUM_ACTIONS];
+    net.actor_forward(&obs, batch, &mut logits);
+    let mut scratch = vec![0.0f64; NUM_ACTIONS];
+    let old_log_probs: Vec<f32> = (0..batch)
+        .map(|r| {
+            log_softmax(&logits[r * NUM_ACTIONS..(r + 1) * NUM_ACTIONS], &mut scratch);
+            scratch[actions[r] as usize] as f32
+        })
+        .collect();
+    let mut values = vec![0.0; batch];
+    net.critic_forward(&obs, batch, &mut values);
+    let old_values = values.clone();
+    let mut d_logits = vec![0.0; batch * NUM_ACTIONS];
+    let mut d_values = vec![0.0; batch];
+    let mut actor_adam = Adam::new(net.params(ParamGroup::Actor).len());
+    let mut critic_adam = Adam::new(net.params(ParamGroup::Critic).len());
+    let hp = AdamParams::default();
+    let mut step = |net: &mut MlpActorCritic| {
+        net.actor_forward(&obs, batch, &mut logits);
+        policy_loss_and_grad(&logits, NUM_ACTIONS, &actions, &old_log_probs, &advantages, 0.2, 0.0, &mut d_logits, &mut scratch);
+        net.critic_forward(&obs, batch, &mut values);
+        value_loss_and_grad(&values, &returns, &old_values, None, 0.5, &mut d_values);
+        net.actor_backward(&obs, &d_logits);
+        net.critic_backward(&obs, &d_values);
+        let norm: f64 = [ParamGroup::Actor, ParamGroup::Critic]
+            .iter()
+            .map(|&g| net.params_and_grads_mut(g).1.iter().map(|&x| x as f64 * x as f64).sum::<f64>())
+            .sum::<f64>()
+            .sqrt();
+        let coef = 0.5 / (norm + 1e-6);
+        if coef < 1.0 {
+            for g in [ParamGroup::Actor, ParamGroup::Critic] {
+                net.params_and_grads_mut(g).1.iter_mut().for_each(|x| *x = (*x as f64 * coef) as f32);
+            }
+        }
+        let (p, g) = net.params_and_grads_mut(ParamGroup::Actor);
+        actor_adam.update(p, g, 5e-4, &hp);
+        let (p, g) = net.params_and_grads_mut(ParamGroup::Critic);
+        critic_adam.update(p, g, 1e-3, &hp);
+    };
+    for _ in 0..iterations / 10 {
+        step(&mut net);
+    }
+    let start = Instant::now();
+    for _ in 0..iterations {
+        step(&mut net);
+    }
+    start.elapsed().as_secs_f64() * 1e3 / iterations as f64
+}
+
+fn inference_us(rows: usize, iterations: usize) -> f64 {
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(2);
+    let mut net = MlpActorCritic::new(OBS_DIM, NUM_ACTIONS, &[128], &[64], Activation::Tanh, &mut rng);
+    let obs: Vec<f32> = (0..rows * OBS_DIM).map(|_| rng.gen_range(-1.0..1.0)).collect();
+    let mut logits = vec![0.0; rows * NUM_ACTIONS];
+    let mut values = vec![0.0; rows];
+    let start = Instant::now();
+    for _ in 0..iterations {
+        net.actor_forward(&obs, rows, &mut logits);
+        net.critic_forward(&obs, rows, &mut values);
+    }
+    start.elapsed().as_secs_f64() * 1e6 / iterations as f64
+}
+
+fn timing() {
+    let backend = if cfg!(feature = "matrixmultiply") { "matrixmultiply" } else { "gemm" };
+    println!("== network timing (backend {backend}, obs {OBS_DIM}, actor 128 -> {NUM_ACTIONS}, critic 64 -> 1, 1 thread)");
+    for &(batch, iterations) in &[(64usize, 20_000usize), (512, 4_000)] {
+        let best = (0..3).map(|_| train_step_ms(batch, iterations)).fold(f64::INFINITY, f64::min);
+        println!("training step, minibatch {batch:>3}: {best:.4} ms (best of 3 runs of {iterations})");
+    }
+    let best = (0..3).map(|_| inference_us(8, 50_000)).fold(f64::INFINITY, f64::min);
+    println!("rollout inference (actor + critic), 8 rows: {best:.2} us");
+}
+
+fn cartpole() {
+    const EVAL_EVERY_STEPS: u64 = 5_120;
+    const EVAL_EPISODES: usize = 100;
+    const TARGET_RETURN: f64 = 475.0;
+    println!("== CartPole-v1, PpoConfig::cartpole(), greedy evaluation on {EVAL_EPISODES} episodes every {EVAL_EVERY_STEPS} steps");
+    let mut solved = 0;
+    for seed in 0..5u64 {
+        let config = PpoConfig { seed, ..PpoConfig::cartpole() };
+        // Whole updates only, so that training never exceeds the 100k-step budget.
+        let batch = config.batch_size() as u64;
+        let total = config.total_env_steps / batch * batch;
+        let mut env = CartPoleVecEnv::new(config.num_envs);
+        let mut trainer = Trainer::new(config, env.obs_dim(), env.num_actions()).expect("valid config");
+        let mut eval_env = CartPoleVecEnv::new(10);
+        let mut first_solved: Option<u64> = None;
+        let mut next_eval = EVAL_EVERY_STEPS;
+        let mut evals = Vec::new();
+        let start = Instant::now();
+        let mut train_s = 0.0;
+        trainer
+            .train_until(&mut env, total, &Progress::hidden(), |t, _, _| {
+                let step = t.counters().global_step;
+                if step >= next_eval || step >= total {
+                    next_eval += EVAL_EVERY_STEPS;
+                    let pause = Instant::now();
+                    let mut policy = Policy::from_trainer(t);
+                    let r = evaluate(&mut policy, &mut eval_env, EVAL_EPISODES, ActionMode::Greedy, 1_000 + seed)?;
+                    train_s -= pause.elapsed().as_secs_f64();
+                    let mean = r.mean_return();
+                    if mean >= TARGET_RETURN && first_solved.is_none() {
+                        first_solved = Some(step);
+                    }
+                    evals.push((step, mean));
+                }
+                Ok(())
+            })
+            .expect("training");
+        train_s += start.elapsed().as_secs_f64();
+        let (final_step, final_mean) = *evals.last().expect("evaluated at the end");
+        if first_solved.is_some() {
+            solved += 1;
+        }
+        let curve: Vec<String> = evals.iter().map(|(s, m)| format!("{}k:{m:.0}", s / 1000)).collect();
+        println!(
+            "seed {seed}: first mean >= {TARGET_RETURN} at {} steps; final ({final_step} steps) mean {final_mean:.1}; \
+             training {train_s:.2} s ({:.0} steps/s)",
+            first_solved.map_or("never".to_string(), |s| s.to_string()),
+            final_step as f64 / train_s
+        );
+        println!("  curve {}", curve.join(" "));
+    }
+    println!("solved (mean >= {TARGET_RETURN} within 100k steps): {solved}/5 seeds");
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    let want = |name: &str| args.is_empty() || args.iter().any(|a| a == name);
+    if want("timing") {
+        timing();
+    }
+    if want("cartpole") {
+        cartpole();
+    }
+}

@@ -1,0 +1,214 @@
+//! Single-threaded f32 matrix product, the only linear-algebra kernel the MLP needs.
+//!
+//! Matrices are described by a slice and (row stride, column stride) in elements, so a
+//! transposed operand costs nothing. The backend is `gemm` (default) or `matrixmultiply`
+//! (cargo feature `matrixmultiply`); both run on the calling thread only, so the trainer alone
+//! decides parallelism and results do not depend on any thread pool.
+
+/// A strided read-only view: element (i, j) is `data[i * row_stride + j * col_stride]`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct MatRef<'a> {
+    pub data: &'a [f32],
+    pub row_stride: usize,
+    pub col_stride: usize,
+}
+
+impl<'a> MatRef<'a> {
+    /// Row-major `rows × cols` matrix.
+    pub fn row_major(data: &'a [f32], cols: usize) -> Self {
+        Self {
+            data,
+            row_stride: cols,
+            col_stride: 1,
+        }
+    }
+
+    /// The transpose of a row-major matrix with `cols` columns.
+    pub fn transposed(data: &'a [f32], cols: usize) -> Self {
+        Self {
+            data,
+            row_stride: 1,
+            col_stride: cols,
+        }
+    }
+
+    fn check(&self, rows: usize, cols: usize, what: &str) {
+        if rows == 0 || cols == 0 {
+            return;
+        }
+        let last = (rows - 1) * self.row_stride + (cols - 1) * self.col_stride;
+        assert!(
+            last < self.data.len(),
+            "matmul: operand {what} of {rows}x{cols} exceeds its buffer of {}",
+            self.data.len()
+        );
+    }
+}
+
+/// `c[m×n] = (accumulate ? c : 0) + a[m×k] · b[k×n]`, with `c` row-major (row stride `n`).
+///
+/// Panics only on a programming error (a buffer too small for the stated shape), never on data.
+pub(crate) fn matmul(
+    m: usize,
+    n: usize,
+    k: usize,
+    a: MatRef<'_>,
+    b: MatRef<'_>,
+    c: &mut [f32],
+    accumulate: bool,
+) {
+    if m == 0 || n == 0 {
+        return;
+    }
+    assert!(c.len() >= m * n, "matmul: output buffer too small");
+    if k == 0 {
+        if !accumulate {
+            c[..m * n].fill(0.0);
+        }
+        return;
+    }
+    a.check(m, k, "a");
+    b.check(k, n, "b");
+    backend::matmul(m, n, k, a, b, &mut c[..m * n], accumulate);
+}
+
+#[cfg(not(feature = "matrixmultiply"))]
+mod backend {
+    use super::MatRef;
+
+    pub(super) fn matmul(
+        m: usize,
+        n: usize,
+        k: usize,
+        a: MatRef<'_>,
+        b: MatRef<'_>,
+        c: &mut [f32],
+        accumulate: bool,
+    ) {
+        // SAFETY: the caller checked that every addressed element of a, b and c lies inside its
+        // slice; c is borrowed mutably so it cannot alias a or b.
+        unsafe {
+            gemm::gemm(
+                m,
+                n,
+                k,
+                c.as_mut_ptr(),
+                1,
+                n as isize,
+                accumulate,
+                a.data.as_ptr(),
+                a.col_stride as isize,
+                a.row_stride as isize,
+                b.data.as_ptr(),
+                b.col_stride as isize,
+                b.row_stride as isize,
+                1.0,
+                1.0,
+                false,
+                false,
+                false,
+                gemm::Parallelism::None,
+            );
+        }
+    }
+}
+
+#[cfg(feature = "matrixmultiply")]
+mod backend {
+    use super::MatRef;
+
+    pub(super) fn matmul(
+        m: usize,
+        n: usize,
+        k: usize,
+        a: MatRef<'_>,
+        b: MatRef<'_>,
+        c: &mut [f32],
+        accumulate: bool,
+    ) {
+        let beta = if accumulate { 1.0 } else { 0.0 };
+        // SAFETY: as for the gemm backend; bounds were checked by the caller.
+        unsafe {
+            matrixmultiply::sgemm(
+                m,
+                k,
+                n,
+                1.0,
+                a.data.as_ptr(),
+                a.row_stride as isize,
+                a.col_stride as isize,
+                b.data.as_ptr(),
+                b.row_stride as isize,
+                b.col_stride as isize,
+                beta,
+                c.as_mut_ptr(),
+                n as isize,
+                1,
+            );
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn naive(m: usize, n: usize, k: usize, a: MatRef<'_>, b: MatRef<'_>) -> Vec<f32> {
+        let mut c = vec![0.0f32; m * n];
+        for i in 0..m {
+            for j in 0..n {
+                let mut s = 0.0f64;
+                for p in 0..k {
+                    s += a.data[i * a.row_stride + p * a.col_stride] as f64
+                        * b.data[p * b.row_stride + j * b.col_stride] as f64;
+                }
+                c[i * n + j] = s as f32;
+            }
+        }
+        c
+    }
+
+    #[test]
+    fn matches_naive_product_with_transposes_and_accumulation() {
+        let (m, n, k) = (7, 5, 11);
+        let a: Vec<f32> = (0..m * k)
+            .map(|i| ((i * 37 % 19) as f32 - 9.0) * 0.1)
+            .collect();
+        let b: Vec<f32> = (0..k * n)
+            .map(|i| ((i * 23 % 17) as f32 - 8.0) * 0.1)
+            .collect();
+        // a as row-major m×k, b given transposed (stored n×k row-major).
+        let mut bt = vec![0.0f32; n * k];
+        for p in 0..k {
+            for j in 0..n {
+                bt[j * k + p] = b[p * n + j];
+            }
+        }
+        let expect = naive(m, n, k, MatRef::row_major(&a, k), MatRef::row_major(&b, n));
+        let mut c = vec![1.0f32; m * n];
+        matmul(
+            m,
+            n,
+            k,
+            MatRef::row_major(&a, k),
+            MatRef::transposed(&bt, k),
+            &mut c,
+            false,
+        );
+        for (x, y) in c.iter().zip(&expect) {
+            assert!((x - y).abs() < 1e-5, "{x} vs {y}");
+        }
+        matmul(
+            m,
+            n,
+            k,
+            MatRef::row_major(&a, k),
+            MatRef::row_major(&b, n),
+            &mut c,
+            true,
+        );
+        for (x, y) in c.iter().zip(&expect) {
+            assert!((x - 2.0 * y).abs() < 1e-5, "{x} vs {}", 2.0 * y);
+        }
+    }
+}
