@@ -61,7 +61,9 @@ impl VehicleParams {
         width_m: 2.0,
         max_speed_mps: 40.0,
         min_speed_mps: -40.0,
-        max_steering_rad: std::f64::consts::FRAC_PI_3,
+        // `np.pi / 3` rounds 1 ULP below the correctly rounded FRAC_PI_3; saturated
+        // steering commands then match highway-env bit for bit.
+        max_steering_rad: std::f64::consts::PI / 3.0,
         max_accel_mps2: f64::INFINITY,
         tau_acc_s: 0.6,
         tau_heading_s: 0.2,
@@ -185,6 +187,10 @@ pub struct Vehicle {
     /// Set by the intersection regulation when this vehicle must yield.
     pub is_yielding: bool,
     pub yield_timer: f64,
+    /// Target speed (m/s) when the current yield began; the corrected regulation restores it
+    /// on release (highway-env sets the lane speed limit instead: quirk
+    /// `yield_release_to_speed_limit`).
+    pub target_speed_before_yield: f64,
     /// MOBIL clock (s): decisions happen when it exceeds the lane-change delay.
     pub timer_s: f64,
     pub enable_lane_change: bool,
