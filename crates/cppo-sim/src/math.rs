@@ -29,15 +29,18 @@ impl Vec2 {
         Vec2::new(h.cos(), h.sin())
     }
 
+    /// Dot product as numpy/OpenBLAS evaluates `np.dot` on 2-vectors on the recording
+    /// machine: `fma(y, o.y, x·o.x)`. The fused form keeps replays of chaotic low-speed
+    /// scenes bit-exact (a plain sum drifts by 1 ULP, which the steering loop amplifies).
     #[inline]
     pub fn dot(self, o: Vec2) -> f64 {
-        self.x * o.x + self.y * o.y
+        self.y.mul_add(o.y, self.x * o.x)
     }
 
-    /// Euclidean norm, computed as `sqrt(x² + y²)` like `np.linalg.norm` on a 2-vector.
+    /// Euclidean norm as `np.linalg.norm` evaluates it on a 2-vector: `sqrt(fma(y, y, x²))`.
     #[inline]
     pub fn norm(self) -> f64 {
-        (self.x * self.x + self.y * self.y).sqrt()
+        self.y.mul_add(self.y, self.x * self.x).sqrt()
     }
 
     #[inline]
