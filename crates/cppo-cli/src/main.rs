@@ -1,0 +1,46 @@
+//! `cppo`: train and evaluate self-driving policies at an unsignalized intersection.
+//!
+//! Every subcommand returns a [`CliError`]; `main` prints it as one line and exits with
+//! status 2 for bad input (flags, files, configs) and 1 for a failure while running.
+//! Nothing panics on bad input.
+
+mod commands;
+mod error;
+
+use clap::{Parser, Subcommand};
+use error::CliError;
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(name = "cppo", version, about = "Curriculum PPO for self-driving at unsignalized intersections")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Replay recorded highway-env episodes and compare them frame by frame.
+    Conformance(commands::conformance::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // clap prints help/version on stdout with exit 0 and usage errors with exit 2.
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    let result = match cli.command {
+        Command::Conformance(args) => commands::conformance::run(args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}

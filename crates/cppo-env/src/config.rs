@@ -1,0 +1,668 @@
+//! The task's typed configuration: every field has a documented default and unit, unknown
+//! keys are rejected, and [`TaskConfig::validate`] names the first bad field.
+//!
+//! A config is TOML; any omitted section or key takes its default, so an empty file is
+//! the default task. Presets: [`TaskConfig::default`] (the CPPO task, goal features on),
+//! [`TaskConfig::paper`] (the paper's bare state matrix), [`TaskConfig::highway_env`]
+//! (highway-env's own intersection reward).
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A config or file error that names the file and the field.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("invalid config field `{field}`: expected {expected}, got {got}")]
+    Invalid {
+        field: String,
+        expected: String,
+        got: String,
+    },
+}
+
+impl ConfigError {
+    fn invalid(field: &str, expected: &str, got: impl std::fmt::Debug) -> ConfigError {
+        ConfigError::Invalid {
+            field: field.to_string(),
+            expected: expected.to_string(),
+            got: format!("{got:?}"),
+        }
+    }
+
+    /// Prefix the file name to a validation error.
+    pub fn in_file(self, path: &str) -> ConfigError {
+        match self {
+            ConfigError::Invalid { .. } => ConfigError::Parse {
+                path: path.to_string(),
+                message: self.to_string(),
+            },
+            other => other,
+        }
+    }
+}
+
+/// A count that is either fixed or drawn uniformly from an inclusive range per episode.
+/// TOML: `vehicles = 3` or `vehicles = { min = 0, max = 6 }`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum CountRange {
+    Fixed(u32),
+    Range { min: u32, max: u32 },
+}
+
+impl CountRange {
+    pub fn bounds(self) -> (u32, u32) {
+        match self {
+            CountRange::Fixed(n) => (n, n),
+            CountRange::Range { min, max } => (min, max),
+        }
+    }
+}
+
+/// A lane id that is either fixed or drawn uniformly per episode. TOML: `"random"` or `0`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum LaneChoice {
+    Fixed(u8),
+    Random(RandomTag),
+}
+
+/// The literal string `"random"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RandomTag {
+    Random,
+}
+
+impl LaneChoice {
+    pub const RANDOM: LaneChoice = LaneChoice::Random(RandomTag::Random);
+}
+
+/// An exit arm of the intersection, as seen from the ego on the south approach.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Exit {
+    /// Arm 1 (x < 0): a left turn for the ego.
+    West,
+    /// Arm 2 (y < 0): straight on.
+    North,
+    /// Arm 3 (x > 0): a right turn.
+    East,
+}
+
+impl Exit {
+    pub const ALL: [Exit; 3] = [Exit::West, Exit::North, Exit::East];
+
+    /// highway-env arm number (0 south, 1 west, 2 north, 3 east).
+    pub fn arm(self) -> u8 {
+        match self {
+            Exit::West => 1,
+            Exit::North => 2,
+            Exit::East => 3,
+        }
+    }
+
+    pub fn from_arm(arm: u8) -> Option<Exit> {
+        match arm {
+            1 => Some(Exit::West),
+            2 => Some(Exit::North),
+            3 => Some(Exit::East),
+            _ => None,
+        }
+    }
+
+    /// Position in [`Exit::ALL`] (used by the one-hot goal features).
+    pub fn ordinal(self) -> usize {
+        self.arm() as usize - 1
+    }
+}
+
+/// Road layout.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ScenarioConfig {
+    /// Lanes per direction on every arm. Default 2 (the paper's bi-lane carriageways).
+    pub lanes_per_direction: usize,
+}
+
+impl Default for ScenarioConfig {
+    fn default() -> Self {
+        ScenarioConfig {
+            lanes_per_direction: 2,
+        }
+    }
+}
+
+/// Time stepping.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimulationConfig {
+    /// Physics frequency (Hz). Default 15, as highway-env and the paper.
+    pub simulation_frequency_hz: u32,
+    /// Decision frequency of the ego (Hz); must divide the simulation frequency.
+    /// Default 5: with the paper's discount 0.9 the effective horizon is 1/(1−γ) = 10
+    /// decisions = 2 s, long enough to see a collision coming and brake (a 4.5 m/s speed
+    /// step takes 0.6 s), and one decision every 0.2 s (1.8 m at 9 m/s) is fine enough to
+    /// time a gap; highway-env's 1 Hz lets the ego travel 9 m blind between decisions.
+    pub policy_frequency_hz: u32,
+    /// Episode time limit (s); reaching it is a time-out. Default 20 (a left turn from the
+    /// farthest start is about 110 m, 12 s at 9 m/s, leaving time to wait for a gap).
+    pub duration_s: f64,
+}
+
+impl Default for SimulationConfig {
+    fn default() -> Self {
+        SimulationConfig {
+            simulation_frequency_hz: 15,
+            policy_frequency_hz: 5,
+            duration_s: 20.0,
+        }
+    }
+}
+
+impl SimulationConfig {
+    /// Simulation frames per decision.
+    pub fn frames_per_action(&self) -> u32 {
+        self.simulation_frequency_hz / self.policy_frequency_hz
+    }
+
+    /// Decisions per episode before the time-out.
+    pub fn max_policy_steps(&self) -> u32 {
+        (self.duration_s * self.policy_frequency_hz as f64).ceil() as u32
+    }
+}
+
+/// The ego vehicle: start, goal, actuator limits.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EgoConfig {
+    /// Range of the start position along the south approach (m from its outer end; the
+    /// approach is 100 m long and ends at the stop line). Default [40, 70]: 30–60 m before
+    /// the box.
+    pub start_s_range_m: [f64; 2],
+    /// Start lane on the south approach. Default "random".
+    pub start_lane: LaneChoice,
+    /// Range of the initial speed (m/s). Default [6, 9].
+    pub start_speed_range_mps: [f64; 2],
+    /// Exits the goal is drawn from. Default all three (west = left turn, north, east).
+    pub goal_exits: Vec<Exit>,
+    /// Goal lane on the exit road. Default "random".
+    pub goal_lane: LaneChoice,
+    /// Whether success requires the goal lane (otherwise any lane of the goal exit). Default true.
+    pub require_goal_lane: bool,
+    /// Acceleration bound of the ego (m/s²). Default 8 (the paper).
+    pub max_accel_mps2: f64,
+    /// Steering bound of the ego (degrees). Default 45 (the paper).
+    pub max_steering_deg: f64,
+    /// Speeds (m/s) the FASTER / SLOWER meta-actions step through. Default [0, 4.5, 9]
+    /// (highway-env's intersection).
+    pub target_speeds_mps: Vec<f64>,
+}
+
+impl Default for EgoConfig {
+    fn default() -> Self {
+        EgoConfig {
+            start_s_range_m: [40.0, 70.0],
+            start_lane: LaneChoice::RANDOM,
+            start_speed_range_mps: [6.0, 9.0],
+            goal_exits: Exit::ALL.to_vec(),
+            goal_lane: LaneChoice::RANDOM,
+            require_goal_lane: true,
+            max_accel_mps2: 8.0,
+            max_steering_deg: 45.0,
+            target_speeds_mps: vec![0.0, 4.5, 9.0],
+        }
+    }
+}
+
+/// Surrounding (IDM/MOBIL) traffic.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrafficConfig {
+    /// Number of surrounding vehicles N_sv per episode. Default 4.
+    pub vehicles: CountRange,
+    /// Whether some vehicles may also start on the south approach behind the ego.
+    /// Default false (the paper's traffic comes from the other three arms).
+    pub spawn_behind_ego: bool,
+    /// Range of the initial (and target) speed of surrounding vehicles (m/s). Default [6, 9].
+    pub speed_range_mps: [f64; 2],
+    /// Each vehicle is placed so that it would reach the box this many seconds after the
+    /// ego would at its start speed, drawn uniformly from this range (s). Default [−3, 3]:
+    /// the vehicles actually meet the ego in the box.
+    pub arrival_offset_range_s: [f64; 2],
+    /// Minimum distance between two vehicles spawned on the same lane (m). Default 15.
+    pub min_spacing_m: f64,
+    /// Range of the IDM velocity exponent δ (highway-env's randomize_behavior). Default [3.5, 4.5].
+    pub delta_range: [f64; 2],
+}
+
+impl Default for TrafficConfig {
+    fn default() -> Self {
+        TrafficConfig {
+            vehicles: CountRange::Fixed(4),
+            spawn_behind_ego: false,
+            speed_range_mps: [6.0, 9.0],
+            arrival_offset_range_s: [-3.0, 3.0],
+            min_spacing_m: 15.0,
+            delta_range: [3.5, 4.5],
+        }
+    }
+}
+
+/// The observation (see `observation.rs` for the exact layout).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ObservationConfig {
+    /// Rows of the state matrix, the ego's included. Default 9 (ego + 8).
+    pub vehicles_count: usize,
+    /// Prepend a presence column (1 for a real row, 0 for padding). Default true.
+    pub presence: bool,
+    /// Give the other rows' x, y, vx, vy relative to the ego. Default true.
+    pub relative: bool,
+    /// Append the goal (one-hot exit, one-hot lane) after the matrix. Default true.
+    pub goal_features: bool,
+    /// Position normalisation range (m): x, y are divided by it. Default 100.
+    pub position_range_m: f64,
+    /// Velocity normalisation range (m/s). Default 20.
+    pub velocity_range_mps: f64,
+    /// Clip normalised values to [−1, 1]. Default true.
+    pub clip: bool,
+    /// Vehicles farther than this (m) are not observed. Default 200 (highway-env).
+    pub perception_distance_m: f64,
+}
+
+impl Default for ObservationConfig {
+    fn default() -> Self {
+        ObservationConfig {
+            vehicles_count: 9,
+            presence: true,
+            relative: true,
+            goal_features: true,
+            position_range_m: 100.0,
+            velocity_range_mps: 20.0,
+            clip: true,
+            perception_distance_m: 200.0,
+        }
+    }
+}
+
+/// Which reward design is used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RewardKind {
+    /// The paper's multi-term reward (section III-C) with the weights below.
+    Cppo,
+    /// highway-env's intersection reward: −5·collision + high-speed + arrived override, × on_road.
+    HighwayEnv,
+}
+
+/// Reward weights. The paper gives the terms but no constants; see `reward.rs` for the
+/// formulas and why these defaults.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RewardConfig {
+    pub kind: RewardKind,
+    /// r_succ base. Default 1.0.
+    pub success: f64,
+    /// r_succ increase per vehicle of N_car. Default 0.1.
+    pub success_per_car: f64,
+    /// r_succ decrease per second of episode time T. Default 0.02.
+    pub success_per_s: f64,
+    /// Lower bound of r_succ. Default 0.5.
+    pub success_min: f64,
+    /// r_colli base penalty (positive number, subtracted). Default 1.0.
+    pub collision: f64,
+    /// r_colli increase per m/s of ego speed at the collision. Default 0.1.
+    pub collision_per_mps: f64,
+    /// r_colli increase per vehicle of N_car. Default 0.1.
+    pub collision_per_car: f64,
+    /// r_TO penalty (subtracted). Default 0.5.
+    pub timeout: f64,
+    /// r_OfR penalty (subtracted). Default 1.0.
+    pub offroad: f64,
+    /// r_LC penalty per lane-change action (subtracted). Default 0.02.
+    pub lane_change: f64,
+    /// r_l survival reward per decision. Default 0.01.
+    pub survival: f64,
+    /// Density-dependent speed term weight per decision. Default 0.05.
+    pub speed: f64,
+    /// Speed normalisation (m/s): the term uses v / this, clipped to [0, 1]. Default 9.
+    pub speed_ref_mps: f64,
+    /// Vehicles in the central area at which the speed term changes sign. Default 3.
+    pub dense_traffic_vehicles: f64,
+    /// Half size of the central area used by N_car and the speed term, beyond the box
+    /// edge (m). Default 10.
+    pub central_area_margin_m: f64,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        RewardConfig {
+            kind: RewardKind::Cppo,
+            success: 1.0,
+            success_per_car: 0.1,
+            success_per_s: 0.02,
+            success_min: 0.5,
+            collision: 1.0,
+            collision_per_mps: 0.1,
+            collision_per_car: 0.1,
+            timeout: 0.5,
+            offroad: 1.0,
+            lane_change: 0.02,
+            survival: 0.01,
+            speed: 0.05,
+            speed_ref_mps: 9.0,
+            dense_traffic_vehicles: 3.0,
+            central_area_margin_m: 10.0,
+        }
+    }
+}
+
+/// The whole task.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct TaskConfig {
+    pub scenario: ScenarioConfig,
+    pub simulation: SimulationConfig,
+    pub ego: EgoConfig,
+    pub traffic: TrafficConfig,
+    pub observation: ObservationConfig,
+    pub reward: RewardConfig,
+}
+
+fn check_range(field: &str, r: [f64; 2], lo: f64, hi: f64) -> Result<(), ConfigError> {
+    if !(r[0].is_finite() && r[1].is_finite() && lo <= r[0] && r[0] <= r[1] && r[1] <= hi) {
+        return Err(ConfigError::invalid(
+            field,
+            &format!("[min, max] with {lo} <= min <= max <= {hi}"),
+            r,
+        ));
+    }
+    Ok(())
+}
+
+fn check_finite_nonneg(field: &str, v: f64) -> Result<(), ConfigError> {
+    if !(v.is_finite() && v >= 0.0) {
+        return Err(ConfigError::invalid(field, "a finite number >= 0", v));
+    }
+    Ok(())
+}
+
+fn check_positive(field: &str, v: f64) -> Result<(), ConfigError> {
+    if !(v.is_finite() && v > 0.0) {
+        return Err(ConfigError::invalid(field, "a finite number > 0", v));
+    }
+    Ok(())
+}
+
+/// Largest number of surrounding vehicles a scenario supports (three arms × lanes, several
+/// vehicles per lane).
+pub const MAX_SURROUNDING_VEHICLES: u32 = 24;
+
+impl TaskConfig {
+    /// The paper's bare observation: absolute [x, y, vx, vy, sin h, cos h] rows, no presence
+    /// column, no goal features (the policy cannot tell where to go).
+    pub fn paper() -> TaskConfig {
+        let mut c = TaskConfig::default();
+        c.observation.presence = false;
+        c.observation.relative = false;
+        c.observation.goal_features = false;
+        c
+    }
+
+    /// highway-env's own intersection reward on the CPPO scenario.
+    pub fn highway_env() -> TaskConfig {
+        let mut c = TaskConfig::default();
+        c.reward.kind = RewardKind::HighwayEnv;
+        c
+    }
+
+    /// A preset by name: `default`, `paper` or `highway_env`.
+    pub fn preset(name: &str) -> Option<TaskConfig> {
+        match name {
+            "default" | "cppo" => Some(TaskConfig::default()),
+            "paper" => Some(TaskConfig::paper()),
+            "highway_env" => Some(TaskConfig::highway_env()),
+            _ => None,
+        }
+    }
+
+    /// Parse TOML text; `origin` names the source in errors.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<TaskConfig, ConfigError> {
+        let cfg: TaskConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            path: origin.to_string(),
+            message: e.message().to_string()
+                + &e
+                    .span()
+                    .map(|s| format!(" (at byte {})", s.start))
+                    .unwrap_or_default(),
+        })?;
+        cfg.validate().map_err(|e| e.in_file(origin))?;
+        Ok(cfg)
+    }
+
+    /// Read and validate a TOML config file.
+    pub fn from_toml_file(path: &Path) -> Result<TaskConfig, ConfigError> {
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: origin.clone(),
+            source,
+        })?;
+        TaskConfig::from_toml_str(&text, &origin)
+    }
+
+    /// The resolved config as TOML (saved beside every checkpoint and result).
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string_pretty(self).expect("a TaskConfig always serializes")
+    }
+
+    /// Check every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let s = &self.scenario;
+        if !(1..=4).contains(&s.lanes_per_direction) {
+            return Err(ConfigError::invalid(
+                "scenario.lanes_per_direction",
+                "an integer in 1..=4",
+                s.lanes_per_direction,
+            ));
+        }
+        let n_lanes = s.lanes_per_direction as u8;
+
+        let sim = &self.simulation;
+        if sim.simulation_frequency_hz == 0 || sim.simulation_frequency_hz > 1000 {
+            return Err(ConfigError::invalid(
+                "simulation.simulation_frequency_hz",
+                "an integer in 1..=1000",
+                sim.simulation_frequency_hz,
+            ));
+        }
+        if sim.policy_frequency_hz == 0
+            || sim.policy_frequency_hz > sim.simulation_frequency_hz
+            || sim.simulation_frequency_hz % sim.policy_frequency_hz != 0
+        {
+            return Err(ConfigError::invalid(
+                "simulation.policy_frequency_hz",
+                "a divisor of simulation.simulation_frequency_hz",
+                sim.policy_frequency_hz,
+            ));
+        }
+        if !(sim.duration_s.is_finite() && sim.duration_s > 0.0 && sim.duration_s <= 3600.0) {
+            return Err(ConfigError::invalid(
+                "simulation.duration_s",
+                "a number in (0, 3600]",
+                sim.duration_s,
+            ));
+        }
+
+        let e = &self.ego;
+        check_range("ego.start_s_range_m", e.start_s_range_m, 0.0, 95.0)?;
+        check_range("ego.start_speed_range_mps", e.start_speed_range_mps, 0.0, 20.0)?;
+        if let LaneChoice::Fixed(l) = e.start_lane {
+            if l >= n_lanes {
+                return Err(ConfigError::invalid(
+                    "ego.start_lane",
+                    "\"random\" or a lane id below scenario.lanes_per_direction",
+                    l,
+                ));
+            }
+        }
+        if let LaneChoice::Fixed(l) = e.goal_lane {
+            if l >= n_lanes {
+                return Err(ConfigError::invalid(
+                    "ego.goal_lane",
+                    "\"random\" or a lane id below scenario.lanes_per_direction",
+                    l,
+                ));
+            }
+        }
+        if e.goal_exits.is_empty() {
+            return Err(ConfigError::invalid(
+                "ego.goal_exits",
+                "a non-empty list of \"west\", \"north\", \"east\"",
+                &e.goal_exits,
+            ));
+        }
+        if !(e.max_accel_mps2.is_finite() && e.max_accel_mps2 > 0.0) {
+            return Err(ConfigError::invalid(
+                "ego.max_accel_mps2",
+                "a finite number > 0",
+                e.max_accel_mps2,
+            ));
+        }
+        if !(e.max_steering_deg.is_finite() && e.max_steering_deg > 0.0 && e.max_steering_deg < 90.0)
+        {
+            return Err(ConfigError::invalid(
+                "ego.max_steering_deg",
+                "a number in (0, 90)",
+                e.max_steering_deg,
+            ));
+        }
+        if e.target_speeds_mps.len() < 2
+            || e.target_speeds_mps.iter().any(|v| !v.is_finite() || *v < 0.0 || *v > 40.0)
+            || e.target_speeds_mps.windows(2).any(|w| w[0] >= w[1])
+        {
+            return Err(ConfigError::invalid(
+                "ego.target_speeds_mps",
+                "at least two increasing speeds in [0, 40]",
+                &e.target_speeds_mps,
+            ));
+        }
+
+        let t = &self.traffic;
+        let (lo, hi) = t.vehicles.bounds();
+        if lo > hi || hi > MAX_SURROUNDING_VEHICLES {
+            return Err(ConfigError::invalid(
+                "traffic.vehicles",
+                &format!("a count or {{ min, max }} with min <= max <= {MAX_SURROUNDING_VEHICLES}"),
+                t.vehicles,
+            ));
+        }
+        check_range("traffic.speed_range_mps", t.speed_range_mps, 0.5, 20.0)?;
+        check_range("traffic.arrival_offset_range_s", t.arrival_offset_range_s, -60.0, 60.0)?;
+        check_positive("traffic.min_spacing_m", t.min_spacing_m)?;
+        check_range("traffic.delta_range", t.delta_range, 0.5, 20.0)?;
+
+        let o = &self.observation;
+        if !(1..=64).contains(&o.vehicles_count) {
+            return Err(ConfigError::invalid(
+                "observation.vehicles_count",
+                "an integer in 1..=64",
+                o.vehicles_count,
+            ));
+        }
+        check_positive("observation.position_range_m", o.position_range_m)?;
+        check_positive("observation.velocity_range_mps", o.velocity_range_mps)?;
+        check_positive("observation.perception_distance_m", o.perception_distance_m)?;
+
+        let r = &self.reward;
+        for (name, v) in [
+            ("reward.success", r.success),
+            ("reward.success_per_car", r.success_per_car),
+            ("reward.success_per_s", r.success_per_s),
+            ("reward.success_min", r.success_min),
+            ("reward.collision", r.collision),
+            ("reward.collision_per_mps", r.collision_per_mps),
+            ("reward.collision_per_car", r.collision_per_car),
+            ("reward.timeout", r.timeout),
+            ("reward.offroad", r.offroad),
+            ("reward.lane_change", r.lane_change),
+            ("reward.survival", r.survival),
+            ("reward.speed", r.speed),
+            ("reward.central_area_margin_m", r.central_area_margin_m),
+        ] {
+            check_finite_nonneg(name, v)?;
+        }
+        check_positive("reward.speed_ref_mps", r.speed_ref_mps)?;
+        check_positive("reward.dense_traffic_vehicles", r.dense_traffic_vehicles)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_toml_is_the_default() {
+        let c = TaskConfig::from_toml_str("", "<empty>").unwrap();
+        assert_eq!(c, TaskConfig::default());
+    }
+
+    #[test]
+    fn default_round_trips_through_toml() {
+        for c in [TaskConfig::default(), TaskConfig::paper(), TaskConfig::highway_env()] {
+            let text = c.to_toml_string();
+            assert_eq!(TaskConfig::from_toml_str(&text, "<rt>").unwrap(), c);
+        }
+    }
+
+    #[test]
+    fn counts_and_lane_choices_parse_both_forms() {
+        let c = TaskConfig::from_toml_str(
+            "[traffic]\nvehicles = { min = 0, max = 6 }\n[ego]\nstart_lane = 1\ngoal_lane = \"random\"\n",
+            "<t>",
+        )
+        .unwrap();
+        assert_eq!(c.traffic.vehicles, CountRange::Range { min: 0, max: 6 });
+        assert_eq!(c.ego.start_lane, LaneChoice::Fixed(1));
+        assert_eq!(c.ego.goal_lane, LaneChoice::RANDOM);
+    }
+
+    #[test]
+    fn unknown_key_is_rejected_with_its_name() {
+        let err = TaskConfig::from_toml_str("[ego]\nmax_acel_mps2 = 3\n", "f.toml").unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.contains("f.toml") && msg.contains("max_acel_mps2"), "{msg}");
+    }
+
+    #[test]
+    fn bad_values_name_the_field() {
+        let cases = [
+            ("[simulation]\npolicy_frequency_hz = 4\n", "simulation.policy_frequency_hz"),
+            ("[ego]\nstart_lane = 2\n", "ego.start_lane"),
+            ("[traffic]\nvehicles = { min = 5, max = 2 }\n", "traffic.vehicles"),
+            ("[reward]\ncollision = -1.0\n", "reward.collision"),
+            ("[ego]\nmax_steering_deg = nan\n", "ego.max_steering_deg"),
+            ("[ego]\ngoal_exits = []\n", "ego.goal_exits"),
+        ];
+        for (text, field) in cases {
+            let msg = TaskConfig::from_toml_str(text, "c.toml").unwrap_err().to_string();
+            assert!(msg.contains(field), "{text:?} -> {msg}");
+        }
+    }
+
+    #[test]
+    fn wrong_type_is_a_parse_error() {
+        let msg = TaskConfig::from_toml_str("[simulation]\nduration_s = \"long\"\n", "c.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("c.toml"), "{msg}");
+    }
+}

@@ -1,0 +1,472 @@
+//! One CPPO intersection-crossing environment: `reset(seed)` / `step(action)`.
+//!
+//! An episode is a pure function of (config, seed, actions): every random draw of a reset
+//! comes from a generator seeded by the reset's seed (see `spawn.rs` for the order), and
+//! the simulation itself uses no randomness.
+//!
+//! One step: the meta-action is applied to the ego, the world advances
+//! `simulation_frequency / policy_frequency` frames (cppo-sim's frame step with corrected
+//! highway-env behaviour), N_car is updated, the outcome is checked (collision, then
+//! success, then off-road, then time-out), the reward terms are computed, vehicles that
+//! left the map are removed and the observation is written.
+
+use crate::config::{ConfigError, Exit, TaskConfig};
+use crate::observation::{Goal, ObservationBuilder, ObservationSpec, ObservedVehicle};
+use crate::outcome::Outcome;
+use crate::reward::{reward, RewardInputs, RewardTerms};
+use crate::spawn::{draw_scenario, Scenario};
+use cppo_sim::road::intersection::IntersectionGeometry;
+use cppo_sim::road::network::{NodeId, RoadNetwork};
+use cppo_sim::vehicle::controller::{plan_route_to, MetaAction};
+use cppo_sim::vehicle::kinematics::on_road;
+use cppo_sim::vehicle::{IdmParams, Vehicle, VehicleParams};
+use cppo_sim::world::{SimParams, World};
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+
+/// Number of discrete actions (highway-env's DiscreteMetaAction with lateral and
+/// longitudinal actions).
+pub const NUM_ACTIONS: usize = 5;
+/// Names of the actions, by index.
+pub const ACTION_NAMES: [&str; NUM_ACTIONS] = ["LANE_LEFT", "IDLE", "LANE_RIGHT", "FASTER", "SLOWER"];
+/// Distance along the goal exit lane at which the ego has arrived (m), highway-env's
+/// `exit_distance`.
+pub const SUCCESS_EXIT_DISTANCE_M: f64 = 25.0;
+/// Id of the ego in the world (surrounding vehicles are 1..=N_sv).
+pub const EGO_ID: u32 = 0;
+
+/// What one step reports besides the observation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepInfo {
+    /// The scalar reward (sum of `terms`).
+    pub reward: f64,
+    pub terms: RewardTerms,
+    /// Set on the step that ends the episode.
+    pub outcome: Option<Outcome>,
+    /// The episode ended in a terminal state (success, collision, off-road).
+    pub terminated: bool,
+    /// The episode was cut by the time limit.
+    pub truncated: bool,
+    /// N_car so far.
+    pub n_car: u32,
+    /// Surrounding vehicles in the central area now.
+    pub n_central_now: u32,
+    /// Episode time (s).
+    pub time_s: f64,
+    pub ego_speed_mps: f64,
+}
+
+/// Error for a step on an environment that is not running.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum EnvError {
+    #[error("step called before reset or after the episode ended; call reset first")]
+    NotRunning,
+    #[error("action {0} is out of range: expected 0..{NUM_ACTIONS}")]
+    BadAction(u32),
+    #[error("observation buffer has length {got}, expected {expected}")]
+    BadBuffer { got: usize, expected: usize },
+}
+
+/// The CPPO task environment.
+#[derive(Debug, Clone)]
+pub struct TaskEnv {
+    cfg: TaskConfig,
+    world: World,
+    observation: ObservationBuilder,
+    scenario: Scenario,
+    observed: Vec<ObservedVehicle>,
+    removed: Vec<u32>,
+    /// Fixed N_sv for the next resets (evaluation); `None` = the config's count.
+    vehicles_override: Option<u32>,
+    goal: Goal,
+    goal_nodes: (NodeId, NodeId),
+    /// Half size of the central area used for N_car (m).
+    central_half_size_m: f64,
+    n_car: u32,
+    steps: u32,
+    running: bool,
+    seed: u64,
+}
+
+fn node(network: &RoadNetwork, name: &str) -> NodeId {
+    network
+        .node_id(name)
+        .unwrap_or_else(|| panic!("the intersection builder always creates node {name}"))
+}
+
+impl TaskEnv {
+    /// A new environment; the config is validated.
+    pub fn new(cfg: TaskConfig) -> Result<TaskEnv, ConfigError> {
+        cfg.validate()?;
+        let geometry = IntersectionGeometry {
+            lanes_per_direction: cfg.scenario.lanes_per_direction,
+            ..IntersectionGeometry::default()
+        };
+        let network = geometry.build().map_err(|e| ConfigError::Invalid {
+            field: format!("scenario.{}", e.field),
+            expected: e.expected.to_string(),
+            got: e.value.clone(),
+        })?;
+        let box_half_size_m = geometry.right_turn_radius_m
+            + (cfg.scenario.lanes_per_direction as f64 - 0.5) * geometry.lane_width_m;
+        let params = SimParams {
+            simulation_frequency_hz: cfg.simulation.simulation_frequency_hz,
+            policy_frequency_hz: cfg.simulation.policy_frequency_hz,
+            ..SimParams::default()
+        };
+        let world = World::new(network, params).map_err(|e| ConfigError::Invalid {
+            field: "simulation".into(),
+            expected: "valid simulation parameters".into(),
+            got: e.to_string(),
+        })?;
+        let observation = ObservationBuilder::new(&cfg.observation, cfg.scenario.lanes_per_direction);
+        let goal_nodes = (node(&world.network, "il1"), node(&world.network, "o1"));
+        Ok(TaskEnv {
+            central_half_size_m: box_half_size_m + cfg.reward.central_area_margin_m,
+            cfg,
+            world,
+            observation,
+            scenario: Scenario::default(),
+            observed: Vec::with_capacity(32),
+            removed: Vec::with_capacity(32),
+            vehicles_override: None,
+            goal: Goal {
+                exit: Exit::West,
+                lane: 0,
+            },
+            goal_nodes,
+            n_car: 0,
+            steps: 0,
+            running: false,
+            seed: 0,
+        })
+    }
+
+    pub fn config(&self) -> &TaskConfig {
+        &self.cfg
+    }
+
+    /// The simulation state (network, vehicles in road order, clock).
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The ego vehicle.
+    pub fn ego(&self) -> &Vehicle {
+        self.world
+            .vehicles
+            .iter()
+            .find(|v| v.id == EGO_ID)
+            .expect("the ego is never removed")
+    }
+
+    pub fn goal(&self) -> Goal {
+        self.goal
+    }
+
+    /// Seed of the current episode.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Decisions taken in the current episode.
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    pub fn n_car(&self) -> u32 {
+        self.n_car
+    }
+
+    /// Whether an episode is running (reset was called and it has not ended).
+    pub fn is_running(&self) -> bool {
+        self.running
+    }
+
+    /// Half size of the central area (m) in which N_car counts vehicles.
+    pub fn central_half_size_m(&self) -> f64 {
+        self.central_half_size_m
+    }
+
+    /// Use exactly `n` surrounding vehicles from the next reset on (`None`: the config's).
+    pub fn set_vehicle_count(&mut self, n: Option<u32>) {
+        self.vehicles_override = n;
+    }
+
+    pub fn obs_dim(&self) -> usize {
+        self.observation.dim()
+    }
+
+    pub fn observation_spec(&self) -> ObservationSpec {
+        self.observation.spec()
+    }
+
+    /// Start a new episode from `seed` and write its first observation.
+    pub fn reset(&mut self, seed: u64, obs: &mut [f32]) -> Result<(), EnvError> {
+        self.check_buffer(obs)?;
+        self.seed = seed;
+        let mut rng = Pcg64Mcg::seed_from_u64(seed);
+        draw_scenario(&mut rng, &self.cfg, self.vehicles_override, &mut self.scenario);
+        self.build_world();
+        self.n_car = self.count_central();
+        self.steps = 0;
+        self.running = true;
+        self.observe(obs);
+        Ok(())
+    }
+
+    fn build_world(&mut self) {
+        let w = &mut self.world;
+        w.vehicles.clear();
+        w.clock = Default::default();
+        let net = &w.network;
+        for (k, spawn) in self.scenario.vehicles.iter().enumerate() {
+            let lane_index = net
+                .lane_index(&format!("o{}", spawn.arm), &format!("ir{}", spawn.arm), spawn.lane)
+                .expect("spawn lanes exist");
+            let lane = net.lane(lane_index);
+            let idm = IdmParams {
+                delta: spawn.delta,
+                ..IdmParams::INTERSECTION
+            };
+            let mut v = Vehicle::idm(
+                k as u32 + 1,
+                net,
+                lane.position(spawn.s_m, 0.0),
+                lane.heading_at(spawn.s_m),
+                spawn.speed_mps,
+                Some(spawn.speed_mps),
+                idm,
+            );
+            let exit = node(net, &format!("o{}", spawn.movement.exit_arm(spawn.arm)));
+            plan_route_to(&mut v, net, exit, None);
+            w.vehicles.push(v);
+        }
+        let ego = self.scenario.ego.expect("draw_scenario always places the ego");
+        let lane_index = net.lane_index("o0", "ir0", ego.lane).expect("south approach lanes exist");
+        let lane = net.lane(lane_index);
+        let params = VehicleParams {
+            max_steering_rad: self.cfg.ego.max_steering_deg.to_radians(),
+            max_accel_mps2: self.cfg.ego.max_accel_mps2,
+            ..VehicleParams::HIGHWAY_ENV
+        };
+        let mut v = Vehicle::ego(
+            EGO_ID,
+            net,
+            lane.position(ego.s_m, 0.0),
+            lane.heading_at(ego.s_m),
+            ego.speed_mps,
+            None,
+            &self.cfg.ego.target_speeds_mps,
+            params,
+        );
+        let arm = ego.goal.exit.arm();
+        self.goal_nodes = (node(net, &format!("il{arm}")), node(net, &format!("o{arm}")));
+        plan_route_to(&mut v, net, self.goal_nodes.1, Some(ego.goal.lane));
+        self.goal = ego.goal;
+        // highway-env appends the ego after the traffic; the order matters for collisions.
+        w.vehicles.push(v);
+    }
+
+    fn check_buffer(&self, obs: &[f32]) -> Result<(), EnvError> {
+        if obs.len() != self.obs_dim() {
+            return Err(EnvError::BadBuffer {
+                got: obs.len(),
+                expected: self.obs_dim(),
+            });
+        }
+        Ok(())
+    }
+
+    fn is_central(&self, v: &Vehicle) -> bool {
+        v.position.x.abs() <= self.central_half_size_m && v.position.y.abs() <= self.central_half_size_m
+    }
+
+    /// Surrounding vehicles in the central area now.
+    fn count_central(&self) -> u32 {
+        self.world
+            .vehicles
+            .iter()
+            .filter(|v| v.id != EGO_ID && self.is_central(v))
+            .count() as u32
+    }
+
+    /// Whether the ego is on its goal exit road, and how far along (m).
+    fn ego_on_goal_exit(&self) -> Option<(f64, u8)> {
+        let ego = self.ego();
+        let li = ego.lane_index;
+        if (li.from, li.to) != self.goal_nodes {
+            return None;
+        }
+        let s = self.world.network.lane(li).local_coordinates(ego.position).0;
+        Some((s, li.id))
+    }
+
+    fn classify(&self) -> Option<Outcome> {
+        let ego = self.ego();
+        if ego.crashed {
+            return Some(Outcome::Collision);
+        }
+        if let Some((s, lane)) = self.ego_on_goal_exit() {
+            if s >= SUCCESS_EXIT_DISTANCE_M && (!self.cfg.ego.require_goal_lane || lane == self.goal.lane) {
+                return Some(Outcome::Success);
+            }
+        }
+        if !on_road(ego, &self.world.network) {
+            return Some(Outcome::Offroad);
+        }
+        if self.steps >= self.cfg.simulation.max_policy_steps() {
+            return Some(Outcome::Timeout);
+        }
+        None
+    }
+
+    /// Apply `action` for one decision and write the next observation.
+    pub fn step(&mut self, action: u32, obs: &mut [f32]) -> Result<StepInfo, EnvError> {
+        if !self.running {
+            return Err(EnvError::NotRunning);
+        }
+        self.check_buffer(obs)?;
+        let meta = MetaAction::from_index(u8::try_from(action).unwrap_or(u8::MAX))
+            .ok_or(EnvError::BadAction(action))?;
+        self.world.policy_step(Some(meta));
+        self.steps += 1;
+        let n_central_now = self.count_central();
+        // N_car counts while the ego is crossing: until it is on an exit road.
+        let ego_exiting = self.world.network.is_exit_lane(self.ego().lane_index);
+        if !ego_exiting {
+            self.n_car = self.n_car.max(n_central_now);
+        }
+        let outcome = self.classify();
+        let ego = self.ego();
+        let inputs = RewardInputs {
+            outcome,
+            time_s: self.world.clock.time_s,
+            n_car: self.n_car,
+            n_central_now,
+            ego_speed_mps: ego.speed,
+            lane_change_action: matches!(meta, MetaAction::LaneLeft | MetaAction::LaneRight),
+            crashed: ego.crashed,
+            arrived_any_exit: self.world.network.is_exit_lane(ego.lane_index)
+                && self
+                    .world
+                    .network
+                    .lane(ego.lane_index)
+                    .local_coordinates(ego.position)
+                    .0
+                    >= SUCCESS_EXIT_DISTANCE_M,
+            on_road: on_road(ego, &self.world.network),
+        };
+        let ego_speed_mps = ego.speed;
+        let terms = reward(&self.cfg.reward, &inputs);
+        self.removed.clear();
+        self.world.remove_leaving_vehicles(&mut self.removed);
+        self.observe(obs);
+        let truncated = outcome == Some(Outcome::Timeout);
+        let terminated = outcome.is_some() && !truncated;
+        if outcome.is_some() {
+            self.running = false;
+        }
+        Ok(StepInfo {
+            reward: terms.total(),
+            terms,
+            outcome,
+            terminated,
+            truncated,
+            n_car: self.n_car,
+            n_central_now,
+            time_s: self.world.clock.time_s,
+            ego_speed_mps,
+        })
+    }
+
+    /// Write the observation of the current state.
+    pub fn observe(&mut self, obs: &mut [f32]) {
+        self.observed.clear();
+        let mut ego = None;
+        for v in &self.world.vehicles {
+            let o = ObservedVehicle {
+                position: v.position,
+                heading_rad: v.heading,
+                speed_mps: v.speed,
+            };
+            if v.id == EGO_ID {
+                ego = Some(o);
+            } else {
+                self.observed.push(o);
+            }
+        }
+        let ego = ego.expect("the ego is never removed");
+        self.observation.build(ego, &self.observed, self.goal, obs);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(env: &mut TaskEnv, seed: u64, actions: impl Fn(u32) -> u32) -> (Vec<f32>, Vec<StepInfo>) {
+        let mut obs = vec![0.0; env.obs_dim()];
+        env.reset(seed, &mut obs).unwrap();
+        let mut trace = obs.clone();
+        let mut infos = Vec::new();
+        for t in 0.. {
+            let info = env.step(actions(t), &mut obs).unwrap();
+            trace.extend_from_slice(&obs);
+            infos.push(info);
+            if info.outcome.is_some() {
+                break;
+            }
+        }
+        (trace, infos)
+    }
+
+    #[test]
+    fn episode_is_a_pure_function_of_seed_and_actions() {
+        let mut env = TaskEnv::new(TaskConfig::default()).unwrap();
+        let a = run(&mut env, 11, |t| (t * 7 % 5) as u32);
+        let b = run(&mut env, 11, |t| (t * 7 % 5) as u32);
+        assert_eq!(a.0, b.0);
+        assert_eq!(a.1, b.1);
+        let c = run(&mut env, 12, |t| (t * 7 % 5) as u32);
+        assert_ne!(a.0, c.0);
+    }
+
+    #[test]
+    fn empty_road_full_speed_ends_in_success() {
+        let mut cfg = TaskConfig::default();
+        cfg.traffic.vehicles = crate::config::CountRange::Fixed(0);
+        cfg.ego.require_goal_lane = false;
+        let mut env = TaskEnv::new(cfg).unwrap();
+        for seed in 0..20 {
+            let (_, infos) = run(&mut env, seed, |_| 3);
+            let last = infos.last().unwrap();
+            assert_eq!(last.outcome, Some(Outcome::Success), "seed {seed}: FASTER on an empty road reaches the goal exit");
+            assert!(infos[..infos.len() - 1].iter().all(|i| i.outcome.is_none()));
+            assert!(last.terms.success > 0.0);
+        }
+    }
+
+    #[test]
+    fn step_after_end_and_bad_inputs_are_errors() {
+        let mut env = TaskEnv::new(TaskConfig::default()).unwrap();
+        let mut obs = vec![0.0; env.obs_dim()];
+        assert_eq!(env.step(1, &mut obs), Err(EnvError::NotRunning));
+        env.reset(3, &mut obs).unwrap();
+        assert_eq!(env.step(5, &mut obs), Err(EnvError::BadAction(5)));
+        let mut short = vec![0.0; 3];
+        assert!(matches!(env.step(1, &mut short), Err(EnvError::BadBuffer { .. })));
+    }
+
+    #[test]
+    fn vehicle_count_override_is_exact() {
+        let mut env = TaskEnv::new(TaskConfig::default()).unwrap();
+        let mut obs = vec![0.0; env.obs_dim()];
+        for n in 0..=8 {
+            env.set_vehicle_count(Some(n));
+            env.reset(100 + n as u64, &mut obs).unwrap();
+            assert_eq!(env.world().vehicles.len(), n as usize + 1);
+            assert_eq!(env.world().vehicles.last().unwrap().id, EGO_ID);
+        }
+    }
+}

@@ -1,0 +1,15 @@
+//! # cppo-env
+//!
+//! The learning environment of the CPPO paper on top of `cppo-sim`: the ego starts on the
+//! south approach of the two-lane intersection and must reach a goal lane of the west,
+//! north or east exit through IDM/MOBIL traffic.
+//!
+//! Data flow: [`config`] → scenario spawning → world step (cppo-sim) → observation /
+//! [`reward`] / [`outcome`] → batched environments.
+
+pub mod config;
+pub mod env;
+pub mod outcome;
+pub mod observation;
+pub mod reward;
+pub mod spawn;
