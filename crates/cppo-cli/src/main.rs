@@ -6,9 +6,9 @@
 
 mod commands;
 mod error;
+mod task_config;
 
 use clap::{Parser, Subcommand};
-use error::CliError;
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
@@ -20,6 +20,8 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Run a reference driver (rule-based or random) and print outcome rates.
+    Simulate(commands::simulate::Args),
     /// Replay recorded highway-env episodes and compare them frame by frame.
     Conformance(commands::conformance::Args),
 }
@@ -34,6 +36,7 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
+        Command::Simulate(args) => commands::simulate::run(args),
         Command::Conformance(args) => commands::conformance::run(args),
     };
     match result {

@@ -7,8 +7,11 @@
 //! Data flow: [`config`] → scenario spawning → world step (cppo-sim) → observation /
 //! [`reward`] / [`outcome`] → batched environments.
 
+pub mod batched;
 pub mod config;
+pub mod driver;
 pub mod env;
+pub mod evaluate;
 pub mod outcome;
 pub mod observation;
 pub mod reward;

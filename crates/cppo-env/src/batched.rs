@@ -1,0 +1,332 @@
+//! M environments stepped in parallel, writing into preallocated contiguous buffers, with
+//! auto-reset and per-episode statistics.
+//!
+//! Buffers (owned by [`BatchedEnv`], reused every step):
+//! * `obs` `[M × obs_dim]`: after a step, the next observation of every env (the first
+//!   observation of the next episode where one ended);
+//! * `final_obs` `[M × obs_dim]`: the last observation of an episode that ended this step
+//!   (for bootstrapping truncated episodes); meaningful only where `done`;
+//! * `rewards` `[M]`, `terminated` `[M]`, `truncated` `[M]`;
+//! * `finished` `[M]`: `Some(stats)` for an env whose episode ended this step.
+//!
+//! Seeding: episode k of env i uses [`episode_seed`]`(run_seed, i, k)`, so results do not
+//! depend on the number of threads, nor on how the envs are spread over them.
+//! Nothing allocates inside [`BatchedEnv::step`] once the scenario buffers have grown.
+
+use crate::config::{ConfigError, TaskConfig};
+use crate::env::{EnvError, StepInfo, TaskEnv};
+use crate::outcome::Outcome;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// SplitMix64 finaliser: a bijective 64-bit mix.
+fn mix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The seed of episode `episode` of env `env_index` in a run seeded with `run_seed`.
+pub fn episode_seed(run_seed: u64, env_index: u64, episode: u64) -> u64 {
+    mix64(mix64(mix64(run_seed) ^ env_index) ^ episode)
+}
+
+/// Statistics of one finished episode.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeStats {
+    pub env_index: usize,
+    /// The seed the episode was reset with.
+    pub seed: u64,
+    /// Undiscounted sum of rewards.
+    pub episode_return: f64,
+    /// Decisions taken.
+    pub length: u32,
+    pub outcome: Outcome,
+    pub n_car: u32,
+    /// Surrounding vehicles at the start.
+    pub n_sv: u32,
+    /// Episode time at the end (s).
+    pub time_s: f64,
+}
+
+/// Resumable state of one env slot: which episode it is in and the actions taken so far
+/// (an episode is a pure function of its seed and actions, so this restores it exactly).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SlotState {
+    pub episode: u64,
+    pub actions: Vec<u8>,
+}
+
+/// Resumable state of a batch.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BatchState {
+    pub run_seed: u64,
+    pub vehicles_override: Option<u32>,
+    pub slots: Vec<SlotState>,
+}
+
+struct Slot {
+    env: TaskEnv,
+    episode: u64,
+    episode_return: f64,
+    n_sv: u32,
+    actions: Vec<u8>,
+}
+
+/// M task environments.
+pub struct BatchedEnv {
+    slots: Vec<Slot>,
+    run_seed: u64,
+    obs_dim: usize,
+    vehicles_override: Option<u32>,
+    pub obs: Vec<f32>,
+    pub final_obs: Vec<f32>,
+    pub rewards: Vec<f32>,
+    pub terminated: Vec<bool>,
+    pub truncated: Vec<bool>,
+    pub finished: Vec<Option<EpisodeStats>>,
+}
+
+impl BatchedEnv {
+    /// `num_envs` copies of the task; call [`BatchedEnv::reset`] before stepping.
+    pub fn new(cfg: &TaskConfig, num_envs: usize) -> Result<BatchedEnv, ConfigError> {
+        if num_envs == 0 {
+            return Err(ConfigError::Invalid {
+                field: "num_envs".into(),
+                expected: "at least 1".into(),
+                got: "0".into(),
+            });
+        }
+        let env = TaskEnv::new(cfg.clone())?;
+        let obs_dim = env.obs_dim();
+        let max_steps = cfg.simulation.max_policy_steps() as usize;
+        let slots = (0..num_envs)
+            .map(|_| Slot {
+                env: env.clone(),
+                episode: 0,
+                episode_return: 0.0,
+                n_sv: 0,
+                actions: Vec::with_capacity(max_steps + 1),
+            })
+            .collect();
+        Ok(BatchedEnv {
+            slots,
+            run_seed: 0,
+            obs_dim,
+            vehicles_override: None,
+            obs: vec![0.0; num_envs * obs_dim],
+            final_obs: vec![0.0; num_envs * obs_dim],
+            rewards: vec![0.0; num_envs],
+            terminated: vec![false; num_envs],
+            truncated: vec![false; num_envs],
+            finished: vec![None; num_envs],
+        })
+    }
+
+    pub fn num_envs(&self) -> usize {
+        self.slots.len()
+    }
+
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+
+    /// The first environment (for its description and observation spec).
+    pub fn env(&self, i: usize) -> &TaskEnv {
+        &self.slots[i].env
+    }
+
+    /// Use exactly `n` surrounding vehicles from the next episode on in every env.
+    pub fn set_vehicle_count(&mut self, n: Option<u32>) {
+        self.vehicles_override = n;
+        for s in &mut self.slots {
+            s.env.set_vehicle_count(n);
+        }
+    }
+
+    /// Reset every env: episode 0 of env i is seeded by `episode_seed(run_seed, i, 0)`.
+    pub fn reset(&mut self, run_seed: u64) {
+        self.run_seed = run_seed;
+        let dim = self.obs_dim;
+        self.slots
+            .par_iter_mut()
+            .zip(self.obs.par_chunks_mut(dim))
+            .enumerate()
+            .for_each(|(i, (slot, obs))| {
+                slot.episode = 0;
+                start_episode(slot, run_seed, i, obs);
+            });
+        self.finished.fill(None);
+    }
+
+    /// Step every env with its action (`actions.len() == num_envs`, each in 0..5).
+    pub fn step(&mut self, actions: &[u32]) -> Result<(), EnvError> {
+        assert_eq!(actions.len(), self.slots.len(), "one action per env");
+        if let Some(&bad) = actions.iter().find(|&&a| a as usize >= crate::env::NUM_ACTIONS) {
+            return Err(EnvError::BadAction(bad));
+        }
+        let dim = self.obs_dim;
+        let run_seed = self.run_seed;
+        self.slots
+            .par_iter_mut()
+            .zip(self.obs.par_chunks_mut(dim))
+            .zip(self.final_obs.par_chunks_mut(dim))
+            .zip(self.rewards.par_iter_mut())
+            .zip(self.terminated.par_iter_mut())
+            .zip(self.truncated.par_iter_mut())
+            .zip(self.finished.par_iter_mut())
+            .zip(actions.par_iter())
+            .enumerate()
+            .try_for_each(
+                |(i, (((((((slot, obs), final_obs), reward), term), trunc), finished), &action))| {
+                    let info: StepInfo = slot.env.step(action, obs)?;
+                    slot.actions.push(action as u8);
+                    slot.episode_return += info.reward;
+                    *reward = info.reward as f32;
+                    *term = info.terminated;
+                    *trunc = info.truncated;
+                    *finished = None;
+                    if let Some(outcome) = info.outcome {
+                        final_obs.copy_from_slice(obs);
+                        *finished = Some(EpisodeStats {
+                            env_index: i,
+                            seed: slot.env.seed(),
+                            episode_return: slot.episode_return,
+                            length: slot.env.steps(),
+                            outcome,
+                            n_car: info.n_car,
+                            n_sv: slot.n_sv,
+                            time_s: info.time_s,
+                        });
+                        slot.episode += 1;
+                        start_episode(slot, run_seed, i, obs);
+                    }
+                    Ok(())
+                },
+            )
+    }
+
+    /// The finished episodes of the last step, in env order.
+    pub fn finished_episodes(&self) -> impl Iterator<Item = &EpisodeStats> {
+        self.finished.iter().flatten()
+    }
+
+    /// The state needed to continue exactly where this batch is.
+    pub fn save_state(&self) -> BatchState {
+        BatchState {
+            run_seed: self.run_seed,
+            vehicles_override: self.vehicles_override,
+            slots: self
+                .slots
+                .iter()
+                .map(|s| SlotState {
+                    episode: s.episode,
+                    actions: s.actions.clone(),
+                })
+                .collect(),
+        }
+    }
+
+    /// Restore a state saved by [`BatchedEnv::save_state`] (same config and env count):
+    /// each env is reset to its episode and its actions are replayed.
+    pub fn restore_state(&mut self, state: &BatchState) -> Result<(), String> {
+        if state.slots.len() != self.slots.len() {
+            return Err(format!(
+                "saved batch has {} envs, this one {}",
+                state.slots.len(),
+                self.slots.len()
+            ));
+        }
+        self.set_vehicle_count(state.vehicles_override);
+        self.run_seed = state.run_seed;
+        let dim = self.obs_dim;
+        let run_seed = self.run_seed;
+        self.slots
+            .par_iter_mut()
+            .zip(self.obs.par_chunks_mut(dim))
+            .zip(state.slots.par_iter())
+            .enumerate()
+            .try_for_each(|(i, ((slot, obs), saved))| {
+                slot.episode = saved.episode;
+                start_episode(slot, run_seed, i, obs);
+                for &a in &saved.actions {
+                    let info = slot.env.step(a as u32, obs).map_err(|e| e.to_string())?;
+                    slot.actions.push(a);
+                    slot.episode_return += info.reward;
+                    if info.outcome.is_some() {
+                        return Err(format!("env {i}: saved actions run past the end of the episode"));
+                    }
+                }
+                Ok(())
+            })?;
+        self.finished.fill(None);
+        Ok(())
+    }
+}
+
+fn start_episode(slot: &mut Slot, run_seed: u64, i: usize, obs: &mut [f32]) {
+    let seed = episode_seed(run_seed, i as u64, slot.episode);
+    slot.env.reset(seed, obs).expect("buffers are sized by the batch");
+    slot.episode_return = 0.0;
+    slot.actions.clear();
+    slot.n_sv = slot.env.world().vehicles.len() as u32 - 1;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rollout(num_threads: usize, steps: usize) -> (Vec<f32>, Vec<f32>, Vec<EpisodeStats>) {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(num_threads).build().unwrap();
+        pool.install(|| {
+            let mut b = BatchedEnv::new(&TaskConfig::default(), 6).unwrap();
+            b.reset(42);
+            let mut rewards = Vec::new();
+            let mut eps = Vec::new();
+            for t in 0..steps {
+                let actions: Vec<u32> = (0..6).map(|i| ((t * 3 + i) % 5) as u32).collect();
+                b.step(&actions).unwrap();
+                rewards.extend_from_slice(&b.rewards);
+                eps.extend(b.finished_episodes().copied());
+            }
+            (b.obs.clone(), rewards, eps)
+        })
+    }
+
+    #[test]
+    fn results_do_not_depend_on_thread_count() {
+        let a = rollout(1, 150);
+        let b = rollout(2, 150);
+        assert_eq!(a, b);
+        assert!(!a.2.is_empty(), "episodes finish and auto-reset within 150 steps");
+    }
+
+    #[test]
+    fn saved_state_restores_exactly() {
+        let mut a = BatchedEnv::new(&TaskConfig::default(), 3).unwrap();
+        a.reset(9);
+        for t in 0..37 {
+            a.step(&[(t % 5) as u32, 3, 1]).unwrap();
+        }
+        let state = a.save_state();
+        let mut b = BatchedEnv::new(&TaskConfig::default(), 3).unwrap();
+        b.restore_state(&state).unwrap();
+        assert_eq!(a.obs, b.obs);
+        for t in 0..40 {
+            let acts = [(t % 5) as u32, 4, 0];
+            a.step(&acts).unwrap();
+            b.step(&acts).unwrap();
+            assert_eq!(a.obs, b.obs);
+            assert_eq!(a.rewards, b.rewards);
+            assert_eq!(a.finished, b.finished);
+        }
+    }
+
+    #[test]
+    fn episode_seeds_differ_across_envs_and_episodes() {
+        let s: std::collections::HashSet<u64> =
+            (0..50).flat_map(|i| (0..50).map(move |k| episode_seed(1, i, k))).collect();
+        assert_eq!(s.len(), 2500);
+    }
+}

@@ -1,0 +1,140 @@
+//! Running whole episodes with a [`Driver`], and outcome rates over many of them.
+//!
+//! Episode k of an evaluation seeded with `seed` is reset with
+//! `episode_seed(seed, EVAL_STREAM, k)`: a stream disjoint (with overwhelming probability)
+//! from the training streams, which use env indices below 2^32. Episodes run in parallel;
+//! the results are collected in episode order, so they do not depend on the thread count.
+
+use crate::batched::{episode_seed, EpisodeStats};
+use crate::driver::Driver;
+use crate::env::{EnvError, TaskEnv};
+use crate::outcome::Outcome;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// The env index reserved for evaluation streams in [`episode_seed`].
+pub const EVAL_STREAM: u64 = 0xE7A1_0000_0000_0000;
+
+/// Play one episode from `seed` to its end.
+pub fn run_episode(env: &mut TaskEnv, driver: &mut dyn Driver, seed: u64) -> Result<EpisodeStats, EnvError> {
+    let mut obs = vec![0.0; env.obs_dim()];
+    env.reset(seed, &mut obs)?;
+    driver.reset(seed);
+    let n_sv = env.world().vehicles.len() as u32 - 1;
+    let mut ret = 0.0;
+    loop {
+        let action = driver.act(env, &obs);
+        let info = env.step(action, &mut obs)?;
+        ret += info.reward;
+        if let Some(outcome) = info.outcome {
+            return Ok(EpisodeStats {
+                env_index: 0,
+                seed,
+                episode_return: ret,
+                length: env.steps(),
+                outcome,
+                n_car: info.n_car,
+                n_sv,
+                time_s: info.time_s,
+            });
+        }
+    }
+}
+
+/// Outcome counts and rates of a set of episodes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OutcomeSummary {
+    pub episodes: usize,
+    pub success: usize,
+    pub collision: usize,
+    pub timeout: usize,
+    pub offroad: usize,
+    /// Mean episode time of the successful episodes (s), None without success.
+    pub mean_time_to_goal_s: Option<f64>,
+    pub mean_return: f64,
+}
+
+impl OutcomeSummary {
+    pub fn from_episodes(eps: &[EpisodeStats]) -> OutcomeSummary {
+        let count = |o: Outcome| eps.iter().filter(|e| e.outcome == o).count();
+        let succ: Vec<f64> = eps
+            .iter()
+            .filter(|e| e.outcome == Outcome::Success)
+            .map(|e| e.time_s)
+            .collect();
+        OutcomeSummary {
+            episodes: eps.len(),
+            success: count(Outcome::Success),
+            collision: count(Outcome::Collision),
+            timeout: count(Outcome::Timeout),
+            offroad: count(Outcome::Offroad),
+            mean_time_to_goal_s: (!succ.is_empty()).then(|| succ.iter().sum::<f64>() / succ.len() as f64),
+            mean_return: if eps.is_empty() {
+                0.0
+            } else {
+                eps.iter().map(|e| e.episode_return).sum::<f64>() / eps.len() as f64
+            },
+        }
+    }
+
+    /// Rate of an outcome in percent (0 without episodes).
+    pub fn percent(&self, o: Outcome) -> f64 {
+        if self.episodes == 0 {
+            return 0.0;
+        }
+        let n = match o {
+            Outcome::Success => self.success,
+            Outcome::Collision => self.collision,
+            Outcome::Timeout => self.timeout,
+            Outcome::Offroad => self.offroad,
+        };
+        100.0 * n as f64 / self.episodes as f64
+    }
+}
+
+/// Play `episodes` episodes on copies of `env` with fresh drivers from `make_driver`, with exactly `n_sv`
+/// surrounding vehicles (or the config's count when `None`).
+pub fn evaluate<D: Driver>(
+    env: &TaskEnv,
+    make_driver: impl Fn() -> D + Sync,
+    n_sv: Option<u32>,
+    episodes: usize,
+    seed: u64,
+) -> Result<Vec<EpisodeStats>, EnvError> {
+    let mut template = env.clone();
+    template.set_vehicle_count(n_sv);
+    (0..episodes)
+        .into_par_iter()
+        .map_init(
+            || (template.clone(), make_driver()),
+            |(env, driver), k| run_episode(env, driver, episode_seed(seed, EVAL_STREAM, k as u64)),
+        )
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::TaskConfig;
+    use crate::driver::{RandomDriver, RuleDriver};
+
+    #[test]
+    fn evaluation_is_deterministic_and_rates_sum_to_100() {
+        let env = TaskEnv::new(TaskConfig::default()).unwrap();
+        let a = evaluate(&env, RuleDriver::default, Some(3), 24, 5).unwrap();
+        let b = evaluate(&env, RuleDriver::default, Some(3), 24, 5).unwrap();
+        assert_eq!(a, b);
+        let s = OutcomeSummary::from_episodes(&a);
+        let total: f64 = Outcome::ALL.iter().map(|&o| s.percent(o)).sum();
+        assert!((total - 100.0).abs() < 1e-9);
+        assert!(a.iter().all(|e| e.n_sv == 3));
+    }
+
+    #[test]
+    fn rule_driver_beats_random_driver() {
+        let env = TaskEnv::new(TaskConfig::default()).unwrap();
+        let rule = OutcomeSummary::from_episodes(&evaluate(&env, RuleDriver::default, Some(2), 60, 1).unwrap());
+        let random = OutcomeSummary::from_episodes(&evaluate(&env, RandomDriver::new, Some(2), 60, 1).unwrap());
+        assert!(rule.success > random.success, "rule {rule:?} random {random:?}");
+    }
+}
