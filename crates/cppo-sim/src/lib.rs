@@ -9,6 +9,11 @@
 //! [`world`] (one simulation frame, one policy step) → [`episode`] (recorded episodes
 //! and their replay, the conformance check).
 
+pub mod conformance;
+pub mod episode;
 pub mod math;
+pub mod observation;
+pub mod quirks;
 pub mod road;
 pub mod vehicle;
+pub mod world;

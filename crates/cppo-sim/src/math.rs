@@ -112,6 +112,10 @@ impl Neg for Vec2 {
 /// Python's floored float modulo `a % b` (the result takes the sign of `b`).
 #[inline]
 pub fn py_mod(a: f64, b: f64) -> f64 {
+    // Fast path, exact: fmod(a, b) = a when 0 ≤ a < b (the common case of wrap_to_pi).
+    if 0.0 <= a && a < b {
+        return a;
+    }
     let m = a % b;
     if m != 0.0 && ((b < 0.0) != (m < 0.0)) {
         m + b

@@ -1,0 +1,836 @@
+//! Replay of a recorded episode from its initial state and actions, and the comparison
+//! with the recording (the conformance check of the simulator against highway-env 1.12.1).
+//!
+//! The replay rebuilds the network from the config, re-creates every vehicle in road order
+//! from `initial_state` alone, sets the regulated road's counter, and plays the recorded
+//! actions through the stock `IntersectionEnv.step` logic with
+//! [`Quirks::highway_env_1_12`]: time, frames, observation, reward (−5·collision +
+//! high speed, arrival override, on-road factor), termination, truncation, info, then the
+//! clean-up of leaving vehicles (after observation and reward). The spawn at the end of a
+//! step draws nothing with `spawn_probability = 0`, the only value a replay accepts.
+//!
+//! The comparison uses the tolerances of `shared/golden/README.md` ([`Tolerances`]).
+//! Position error is the larger of |Δx| and |Δy|.
+
+use crate::episode::{
+    build_network, load_episode, meta_action_names, vehicle_from_state, EpisodeError, EpisodeFile,
+    LaneRef, RewardComponents, StepInfo,
+};
+use crate::math::{lmap, Vec2};
+use crate::observation::{observe, KinematicsConfig, ObservationScratch};
+use crate::quirks::Quirks;
+use crate::road::network::{LaneIndex, RoadNetwork};
+use crate::road::regulation::RegulationParams;
+use crate::vehicle::behavior::NeighbourSearch;
+use crate::vehicle::controller::{available_actions, MetaAction};
+use crate::vehicle::{kinematics, Vehicle, VehicleKind};
+use crate::world::{has_arrived, SimParams, World, ARRIVAL_EXIT_DISTANCE_M};
+use std::fmt;
+use std::path::Path;
+
+/// Comparison tolerances (README "Recommended for a conformance test").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    /// x, y (m). 1e-6.
+    pub position_m: f64,
+    /// Heading (rad). 1e-7.
+    pub heading_rad: f64,
+    /// Speed and target speed (m/s). 1e-7.
+    pub speed_mps: f64,
+    /// Steering and acceleration commands: absolute part. 1e-6.
+    pub command_abs: f64,
+    /// Steering and acceleration commands: relative part. 1e-9.
+    pub command_rel: f64,
+    /// Rewards and reward components. 1e-9.
+    pub reward: f64,
+    /// Normalised observations. 1e-6.
+    pub observation_normalized: f64,
+    /// Raw observations: absolute part (a float32 step near 100 m is 7.6e-6). 1e-5.
+    pub observation_raw_abs: f64,
+    /// Raw observations: relative part. 1e-6.
+    pub observation_raw_rel: f64,
+    /// env.time (s). 1e-9.
+    pub time_s: f64,
+}
+
+impl Default for Tolerances {
+    fn default() -> Self {
+        Tolerances {
+            position_m: 1e-6,
+            heading_rad: 1e-7,
+            speed_mps: 1e-7,
+            command_abs: 1e-6,
+            command_rel: 1e-9,
+            reward: 1e-9,
+            observation_normalized: 1e-6,
+            observation_raw_abs: 1e-5,
+            observation_raw_rel: 1e-6,
+            time_s: 1e-9,
+        }
+    }
+}
+
+/// The first place where the replay left the recording.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Divergence {
+    /// Policy step (0-based), None for the reset.
+    pub step: Option<usize>,
+    /// Frame (1-based within the episode), None for step-level fields.
+    pub frame: Option<u64>,
+    /// Vehicle id, for vehicle fields.
+    pub vehicle_id: Option<u32>,
+    /// Field name (`x`, `lane`, `reward`, `obs[3][1]`, ...).
+    pub field: String,
+    /// Replayed vs recorded value.
+    pub detail: String,
+}
+
+impl fmt::Display for Divergence {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match (self.frame, self.step) {
+            (Some(frame), Some(step)) => write!(f, "frame {frame} (step {step})")?,
+            (None, Some(step)) => write!(f, "step {step}")?,
+            _ => write!(f, "reset")?,
+        }
+        if let Some(id) = self.vehicle_id {
+            write!(f, " vehicle {id}")?;
+        }
+        write!(f, " field {}: {}", self.field, self.detail)
+    }
+}
+
+/// Result of checking one episode file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConformanceReport {
+    /// File name (without directories).
+    pub file: String,
+    pub passed: bool,
+    pub steps: usize,
+    pub frames: usize,
+    /// Largest |Δx|, |Δy| over every vehicle of every frame (m).
+    pub max_position_error_m: f64,
+    /// Largest heading difference (rad).
+    pub max_heading_error_rad: f64,
+    /// Largest speed difference (m/s).
+    pub max_speed_error_mps: f64,
+    /// Number of compared values out of tolerance.
+    pub mismatches: usize,
+    pub first_divergence: Option<Divergence>,
+}
+
+impl fmt::Display for ConformanceReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} {} steps={} frames={} max_pos_err={:.3e} m max_heading_err={:.3e} rad max_speed_err={:.3e} m/s",
+            self.file,
+            if self.passed { "PASS" } else { "FAIL" },
+            self.steps,
+            self.frames,
+            self.max_position_error_m,
+            self.max_heading_error_rad,
+            self.max_speed_error_mps
+        )?;
+        if let Some(d) = &self.first_divergence {
+            write!(f, " mismatches={} first_divergence: {d}", self.mismatches)?;
+        }
+        Ok(())
+    }
+}
+
+/// One vehicle after one replayed frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VehicleSnapshot {
+    pub id: u32,
+    pub position: Vec2,
+    pub heading: f64,
+    pub speed: f64,
+    pub lane: LaneIndex,
+    pub crashed: bool,
+    pub yielding: bool,
+    pub target_speed: f64,
+    pub target_lane: LaneIndex,
+    pub steering: f64,
+    pub acceleration: f64,
+    pub impact: Option<Vec2>,
+}
+
+impl VehicleSnapshot {
+    fn of(v: &Vehicle) -> Self {
+        VehicleSnapshot {
+            id: v.id,
+            position: v.position,
+            heading: v.heading,
+            speed: v.speed,
+            lane: v.lane_index,
+            crashed: v.crashed,
+            yielding: v.is_yielding,
+            target_speed: v.target_speed,
+            target_lane: v.target_lane_index,
+            steering: v.action.steering_rad,
+            acceleration: v.action.acceleration_mps2,
+            impact: v.impact,
+        }
+    }
+}
+
+/// One replayed frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayedFrame {
+    pub frame: u64,
+    pub road_steps: u64,
+    pub regulation: bool,
+    pub vehicles: Vec<VehicleSnapshot>,
+}
+
+/// The info dict of a replayed step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayedInfo {
+    pub speed: f64,
+    pub crashed: bool,
+    pub rewards: RewardComponents,
+    pub agent_reward: f64,
+    pub agent_terminated: bool,
+}
+
+/// One replayed policy step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayedStep {
+    pub action: u32,
+    /// Available action indices before the step, in highway-env's order.
+    pub available_actions: Vec<u32>,
+    pub time: f64,
+    pub reward: f64,
+    pub terminated: bool,
+    pub truncated: bool,
+    pub info: ReplayedInfo,
+    /// rows × columns, row-major.
+    pub obs: Vec<f32>,
+    pub removed: Vec<u32>,
+    pub frames: Vec<ReplayedFrame>,
+}
+
+/// Everything a replay produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayResult {
+    pub network: RoadNetwork,
+    pub obs_columns: usize,
+    pub initial_observation: Vec<f32>,
+    pub reset_info: ReplayedInfo,
+    pub steps: Vec<ReplayedStep>,
+}
+
+/// The stock intersection env's reward, termination and info around a [`World`].
+struct StockEnv<'a> {
+    file: &'a EpisodeFile,
+    world: World,
+    ego_id: u32,
+    obs_config: KinematicsConfig,
+    obs_scratch: ObservationScratch,
+}
+
+impl StockEnv<'_> {
+    fn ego(&self) -> &Vehicle {
+        self.world
+            .vehicle(self.ego_id)
+            .expect("the ego is never removed")
+    }
+
+    fn observe(&mut self) -> Vec<f32> {
+        let mut out = vec![0.0f32; self.obs_config.len()];
+        let ego = self
+            .world
+            .index_of(self.ego_id)
+            .expect("the ego is never removed");
+        observe(
+            &self.obs_config,
+            &self.world.network,
+            &self.world.vehicles,
+            ego,
+            &self.world.params.quirks,
+            &mut self.obs_scratch,
+            &mut out,
+        );
+        out
+    }
+
+    fn arrived(&self, v: &Vehicle) -> bool {
+        has_arrived(
+            v,
+            &self.world.network,
+            ARRIVAL_EXIT_DISTANCE_M,
+            &self.world.params.quirks,
+        )
+    }
+
+    /// `_agent_rewards` and `_agent_reward` of the ego.
+    fn reward(&self) -> (RewardComponents, f64) {
+        let c = &self.file.config;
+        let ego = self.ego();
+        let scaled_speed = lmap(ego.speed, c.reward_speed_range, [0.0, 1.0]);
+        let components = RewardComponents {
+            collision_reward: f64::from(u8::from(ego.crashed)),
+            high_speed_reward: scaled_speed.clamp(0.0, 1.0),
+            arrived_reward: f64::from(u8::from(self.arrived(ego))),
+            on_road_reward: f64::from(u8::from(kinematics::on_road(ego, &self.world.network))),
+        };
+        // Σ config.get(name, 0) · component, in the dict's order; there is no
+        // on_road_reward key, so its weight is 0.
+        let mut reward = 0.0;
+        reward += c.collision_reward * components.collision_reward;
+        reward += c.high_speed_reward * components.high_speed_reward;
+        reward += c.arrived_reward * components.arrived_reward;
+        reward += 0.0 * components.on_road_reward;
+        if components.arrived_reward != 0.0 {
+            reward = c.arrived_reward;
+        }
+        reward *= components.on_road_reward;
+        if c.normalize_reward {
+            reward = lmap(reward, [c.collision_reward, c.arrived_reward], [0.0, 1.0]);
+        }
+        (components, reward)
+    }
+
+    fn info(&self) -> ReplayedInfo {
+        let ego = self.ego();
+        let (rewards, agent_reward) = self.reward();
+        ReplayedInfo {
+            speed: ego.speed,
+            crashed: ego.crashed,
+            rewards,
+            agent_reward,
+            agent_terminated: ego.crashed || self.arrived(ego),
+        }
+    }
+
+    fn terminated(&self) -> bool {
+        let ego = self.ego();
+        ego.crashed
+            || self.arrived(ego)
+            || (self.file.config.offroad_terminal && !kinematics::on_road(ego, &self.world.network))
+    }
+
+    /// `get_available_actions()` as indices of the configured action space.
+    fn available_actions(&self) -> Vec<u32> {
+        let a = &self.file.config.action;
+        let names = meta_action_names(a.lateral, a.longitudinal);
+        let mask = available_actions(self.ego(), &self.world.network);
+        let mut out = Vec::new();
+        let order = [
+            MetaAction::Idle,
+            MetaAction::LaneLeft,
+            MetaAction::LaneRight,
+            MetaAction::Faster,
+            MetaAction::Slower,
+        ];
+        for action in order {
+            if !mask[action.index() as usize] {
+                continue;
+            }
+            if let Some(k) = names.iter().position(|n| *n == action.name()) {
+                out.push(k as u32);
+            }
+        }
+        out
+    }
+}
+
+/// Rebuild the world of `initial_state` (vehicles in road order) with the given quirks
+/// ([`Quirks::highway_env_1_12`] reproduces the recording).
+pub fn initial_world(
+    file: &EpisodeFile,
+    path: &Path,
+    quirks: Quirks,
+) -> Result<World, EpisodeError> {
+    let invalid = |field: String, expected: &str| EpisodeError::Invalid {
+        path: path.to_path_buf(),
+        field,
+        expected: expected.to_string(),
+    };
+    let network = build_network(&file.config, path)?;
+    let init = &file.initial_state;
+    let c = &file.config;
+    let connected = c.neighbour_vehicles_connected_lanes
+        || init
+            .road
+            .neighbour_vehicles_connected_lanes
+            .unwrap_or(false);
+    let params = SimParams {
+        simulation_frequency_hz: c.simulation_frequency,
+        policy_frequency_hz: c.policy_frequency,
+        regulate: true,
+        regulation: RegulationParams {
+            frequency_hz: init.road.regulation_frequency,
+            yield_duration_s: init.road.yield_duration,
+            ..RegulationParams::default()
+        },
+        neighbour_search: if connected {
+            NeighbourSearch::ConnectedLanes
+        } else {
+            NeighbourSearch::SingleLane
+        },
+        quirks,
+    };
+    let mut world =
+        World::new(network, params).map_err(|e| invalid("config".into(), &e.to_string()))?;
+    if let Some(period) = init.road.regulation_period_steps {
+        if period != world.params.regulation_period_steps() {
+            return Err(invalid(
+                "initial_state.road.regulation_period_steps".into(),
+                &format!(
+                    "int(1/dt/REGULATION_FREQUENCY) = {}",
+                    world.params.regulation_period_steps()
+                ),
+            ));
+        }
+    }
+    world.clock.road_steps = init.road.steps;
+    world.clock.env_steps = init.env.steps;
+    world.clock.time_s = init.env.time;
+
+    let mut seen = std::collections::HashSet::new();
+    for (k, id) in init.vehicle_order.iter().enumerate() {
+        if !seen.insert(*id) {
+            return Err(invalid(
+                format!("initial_state.vehicle_order[{k}]"),
+                "distinct vehicle ids",
+            ));
+        }
+    }
+    if init.vehicles.len() != init.vehicle_order.len() {
+        return Err(invalid(
+            "initial_state.vehicles".into(),
+            &format!(
+                "one state per id of vehicle_order ({} ids)",
+                init.vehicle_order.len()
+            ),
+        ));
+    }
+    for &id in &init.vehicle_order {
+        let (k, state) = init
+            .vehicles
+            .iter()
+            .enumerate()
+            .find(|(_, s)| s.id == id)
+            .ok_or_else(|| {
+                invalid(
+                    "initial_state.vehicles".into(),
+                    &format!("a state for vehicle id {id}"),
+                )
+            })?;
+        let field = format!("initial_state.vehicles[{k}]");
+        let v = vehicle_from_state(state, &world.network, path, &field)?;
+        // The recorded lane must be the closest lane (up to exact junction ties).
+        let closest = world
+            .network
+            .closest_lane_index(v.position, Some(v.heading));
+        if closest != v.lane_index {
+            let d = |l: LaneIndex| {
+                world
+                    .network
+                    .lane(l)
+                    .distance_with_heading(v.position, Some(v.heading), 1.0)
+            };
+            if (d(v.lane_index) - d(closest)).abs() > 1e-6 {
+                return Err(invalid(
+                    format!("{field}.lane_index"),
+                    &format!(
+                        "the closest lane of the position ({})",
+                        world.network.describe_lane_index(closest)
+                    ),
+                ));
+            }
+        }
+        if (v.kind == VehicleKind::Mdp) != (id == init.ego_id) {
+            return Err(invalid(
+                format!("{field}.class"),
+                "MDPVehicle for the ego and only for the ego",
+            ));
+        }
+        world.vehicles.push(v);
+    }
+    if !seen.contains(&init.ego_id) {
+        return Err(invalid(
+            "initial_state.ego_id".into(),
+            "the id of a vehicle of vehicle_order",
+        ));
+    }
+    Ok(world)
+}
+
+/// Replay `file` from its initial state and actions with highway-env's quirks (the file is
+/// validated first).
+pub fn replay(file: &EpisodeFile, path: &Path) -> Result<ReplayResult, EpisodeError> {
+    replay_with(file, path, Quirks::highway_env_1_12())
+}
+
+/// [`replay`] with other quirk switches (to see which recorded behaviour a quirk explains).
+pub fn replay_with(
+    file: &EpisodeFile,
+    path: &Path,
+    quirks: Quirks,
+) -> Result<ReplayResult, EpisodeError> {
+    file.validate(path)?;
+    let world = initial_world(file, path, quirks)?;
+    let obs_config = file.config.observation.to_kinematics_config();
+    let mut env = StockEnv {
+        file,
+        ego_id: file.initial_state.ego_id,
+        world,
+        obs_config,
+        obs_scratch: ObservationScratch::default(),
+    };
+    let names = meta_action_names(file.config.action.lateral, file.config.action.longitudinal);
+    let initial_observation = env.observe();
+    let reset_info = env.info();
+    let mut steps = Vec::with_capacity(file.actions.len());
+    for &action in &file.actions {
+        let meta = names
+            .get(action as usize)
+            .and_then(|n| MetaAction::from_name(n))
+            .expect("validated action index");
+        let available = env.available_actions();
+        let mut frames = Vec::new();
+        let ego_id = env.ego_id;
+        env.world
+            .policy_step_with(Some(meta), |vehicles, clock, report| {
+                frames.push(ReplayedFrame {
+                    frame: clock.env_steps,
+                    road_steps: clock.road_steps,
+                    regulation: report.regulation_ran,
+                    vehicles: vehicles.iter().map(VehicleSnapshot::of).collect(),
+                });
+            });
+        debug_assert!(env.world.vehicle(ego_id).is_some());
+        let obs = env.observe();
+        let info = env.info();
+        let terminated = env.terminated();
+        let truncated = env.world.clock.time_s >= file.config.duration;
+        let mut removed = Vec::new();
+        env.world.remove_leaving_vehicles(&mut removed);
+        steps.push(ReplayedStep {
+            action,
+            available_actions: available,
+            time: env.world.clock.time_s,
+            reward: info.agent_reward,
+            terminated,
+            truncated,
+            info,
+            obs,
+            removed,
+            frames,
+        });
+    }
+    Ok(ReplayResult {
+        obs_columns: env.obs_config.features.len(),
+        network: env.world.network,
+        initial_observation,
+        reset_info,
+        steps,
+    })
+}
+
+/// Accumulates errors and the first divergence.
+struct Comparer<'a> {
+    tol: Tolerances,
+    network: &'a RoadNetwork,
+    report: ConformanceReport,
+    step: Option<usize>,
+    frame: Option<u64>,
+}
+
+impl Comparer<'_> {
+    fn diverge(&mut self, vehicle_id: Option<u32>, field: &str, detail: String) {
+        self.report.mismatches += 1;
+        if self.report.first_divergence.is_none() {
+            self.report.first_divergence = Some(Divergence {
+                step: self.step,
+                frame: self.frame,
+                vehicle_id,
+                field: field.to_string(),
+                detail,
+            });
+        }
+    }
+
+    fn close(
+        &mut self,
+        id: Option<u32>,
+        field: &str,
+        got: f64,
+        want: f64,
+        abs: f64,
+        rel: f64,
+    ) -> f64 {
+        let err = (got - want).abs();
+        let ok = err <= abs + rel * want.abs();
+        if !ok || got.is_nan() {
+            self.diverge(
+                id,
+                field,
+                format!("got {got:e}, want {want:e} (|diff| {err:.3e})"),
+            );
+        }
+        if err.is_nan() {
+            f64::INFINITY
+        } else {
+            err
+        }
+    }
+
+    fn exact<T: PartialEq + fmt::Debug>(&mut self, id: Option<u32>, field: &str, got: T, want: T) {
+        if got != want {
+            self.diverge(id, field, format!("got {got:?}, want {want:?}"));
+        }
+    }
+
+    fn lane_name(&self, l: LaneIndex) -> LaneRef {
+        LaneRef(
+            self.network.node_name(l.from).to_string(),
+            self.network.node_name(l.to).to_string(),
+            l.id,
+        )
+    }
+
+    fn lane(&mut self, id: Option<u32>, field: &str, got: LaneIndex, want: &LaneRef) {
+        let got = self.lane_name(got);
+        if &got != want {
+            self.diverge(
+                id,
+                field,
+                format!(
+                    "got [{}, {}, {}], want [{}, {}, {}]",
+                    got.0, got.1, got.2, want.0, want.1, want.2
+                ),
+            );
+        }
+    }
+
+    fn observation(&mut self, got: &[f32], columns: usize, want: &[Vec<f64>], normalized: bool) {
+        let rows = got.len().checked_div(columns).unwrap_or(0);
+        if want.len() != rows || want.iter().any(|r| r.len() != columns) {
+            self.diverge(
+                None,
+                "obs",
+                format!("shape: got {rows}x{columns}, recorded {}x?", want.len()),
+            );
+            return;
+        }
+        let t = self.tol;
+        for (r, row) in want.iter().enumerate() {
+            for (c, &w) in row.iter().enumerate() {
+                let g = f64::from(got[r * columns + c]);
+                let field = format!("obs[{r}][{c}]");
+                if normalized {
+                    self.close(None, &field, g, w, t.observation_normalized, 0.0);
+                } else {
+                    let err = (g - w).abs();
+                    if !(err <= t.observation_raw_abs || err <= t.observation_raw_rel * w.abs()) {
+                        self.diverge(None, &field, format!("got {g:e}, want {w:e}"));
+                    }
+                }
+            }
+        }
+    }
+
+    fn info(&mut self, got: &ReplayedInfo, want: &StepInfo) {
+        let t = self.tol;
+        self.close(None, "info.speed", got.speed, want.speed, t.speed_mps, 0.0);
+        self.exact(None, "info.crashed", got.crashed, want.crashed);
+        let (g, w) = (&got.rewards, &want.rewards);
+        self.close(
+            None,
+            "info.rewards.collision_reward",
+            g.collision_reward,
+            w.collision_reward,
+            t.reward,
+            0.0,
+        );
+        self.close(
+            None,
+            "info.rewards.high_speed_reward",
+            g.high_speed_reward,
+            w.high_speed_reward,
+            t.reward,
+            0.0,
+        );
+        self.close(
+            None,
+            "info.rewards.arrived_reward",
+            g.arrived_reward,
+            w.arrived_reward,
+            t.reward,
+            0.0,
+        );
+        self.close(
+            None,
+            "info.rewards.on_road_reward",
+            g.on_road_reward,
+            w.on_road_reward,
+            t.reward,
+            0.0,
+        );
+        self.exact(
+            None,
+            "info.agents_rewards.len",
+            1,
+            want.agents_rewards.len(),
+        );
+        if let Some(&w) = want.agents_rewards.first() {
+            self.close(
+                None,
+                "info.agents_rewards[0]",
+                got.agent_reward,
+                w,
+                t.reward,
+                0.0,
+            );
+        }
+        self.exact(
+            None,
+            "info.agents_terminated",
+            vec![got.agent_terminated],
+            want.agents_terminated.clone(),
+        );
+    }
+
+    fn vehicle(&mut self, got: &VehicleSnapshot, want: &crate::episode::FrameVehicle) {
+        let t = self.tol;
+        let id = Some(want.id);
+        let ex = self.close(id, "x", got.position.x, want.x, t.position_m, 0.0);
+        let ey = self.close(id, "y", got.position.y, want.y, t.position_m, 0.0);
+        let eh = self.close(id, "h", got.heading, want.h, t.heading_rad, 0.0);
+        let ev = self.close(id, "v", got.speed, want.v, t.speed_mps, 0.0);
+        let r = &mut self.report;
+        r.max_position_error_m = r.max_position_error_m.max(ex).max(ey);
+        r.max_heading_error_rad = r.max_heading_error_rad.max(eh);
+        r.max_speed_error_mps = r.max_speed_error_mps.max(ev);
+        self.lane(id, "lane", got.lane, &want.lane);
+        self.exact(id, "crashed", got.crashed, want.crashed);
+        self.exact(id, "yielding", got.yielding, want.yielding);
+        self.close(id, "ts", got.target_speed, want.ts, t.speed_mps, 0.0);
+        self.lane(id, "tl", got.target_lane, &want.tl);
+        self.close(
+            id,
+            "steer",
+            got.steering,
+            want.steer,
+            t.command_abs,
+            t.command_rel,
+        );
+        self.close(
+            id,
+            "acc",
+            got.acceleration,
+            want.acc,
+            t.command_abs,
+            t.command_rel,
+        );
+        match (got.impact, want.impact) {
+            (None, None) => {}
+            (Some(g), Some([wx, wy])) => {
+                self.close(id, "impact.x", g.x, wx, t.position_m, 0.0);
+                self.close(id, "impact.y", g.y, wy, t.position_m, 0.0);
+            }
+            (g, w) => self.diverge(id, "impact", format!("got {g:?}, want {w:?}")),
+        }
+    }
+}
+
+/// Compare a replay with its recording.
+pub fn compare(
+    file: &EpisodeFile,
+    replayed: &ReplayResult,
+    file_name: &str,
+    tol: Tolerances,
+) -> ConformanceReport {
+    let mut cmp = Comparer {
+        tol,
+        network: &replayed.network,
+        report: ConformanceReport {
+            file: file_name.to_string(),
+            passed: false,
+            steps: replayed.steps.len(),
+            frames: replayed.steps.iter().map(|s| s.frames.len()).sum(),
+            max_position_error_m: 0.0,
+            max_heading_error_rad: 0.0,
+            max_speed_error_mps: 0.0,
+            mismatches: 0,
+            first_divergence: None,
+        },
+        step: None,
+        frame: None,
+    };
+    let normalized = file.config.observation.normalize;
+    let columns = replayed.obs_columns;
+    cmp.observation(
+        &replayed.initial_observation,
+        columns,
+        &file.initial_observation,
+        normalized,
+    );
+    if let Some(info) = &file.reset_info {
+        cmp.info(&replayed.reset_info, info);
+    }
+    for (k, (got, want)) in replayed.steps.iter().zip(&file.steps).enumerate() {
+        cmp.step = Some(k);
+        cmp.frame = None;
+        cmp.exact(
+            None,
+            "available_actions",
+            got.available_actions.clone(),
+            want.available_actions.clone(),
+        );
+        for (gf, wf) in got.frames.iter().zip(&want.frames) {
+            cmp.frame = Some(wf.frame);
+            cmp.exact(None, "frame", gf.frame, wf.frame);
+            cmp.exact(None, "road_steps", gf.road_steps, wf.road_steps);
+            cmp.exact(None, "regulation", gf.regulation, wf.regulation);
+            let got_ids: Vec<u32> = gf.vehicles.iter().map(|v| v.id).collect();
+            let want_ids: Vec<u32> = wf.vehicles.iter().map(|v| v.id).collect();
+            cmp.exact(None, "vehicles (ids in road order)", &got_ids, &want_ids);
+            for w in &wf.vehicles {
+                if let Some(g) = gf.vehicles.iter().find(|g| g.id == w.id) {
+                    cmp.vehicle(g, w);
+                }
+            }
+        }
+        cmp.frame = None;
+        cmp.close(None, "time", got.time, want.time, tol.time_s, 0.0);
+        cmp.close(None, "reward", got.reward, want.reward, tol.reward, 0.0);
+        cmp.exact(None, "terminated", got.terminated, want.terminated);
+        cmp.exact(None, "truncated", got.truncated, want.truncated);
+        cmp.info(&got.info, &want.info);
+        if want.info.action != Some(want.action) {
+            cmp.diverge(
+                None,
+                "info.action",
+                format!(
+                    "recorded {:?}, step action {}",
+                    want.info.action, want.action
+                ),
+            );
+        }
+        cmp.observation(&got.obs, columns, &want.obs, normalized);
+        cmp.exact(
+            None,
+            "removed_after_step",
+            got.removed.clone(),
+            want.removed_after_step.clone(),
+        );
+    }
+    let mut report = cmp.report;
+    report.passed = report.first_divergence.is_none();
+    report
+}
+
+/// Load, validate, replay and compare one episode file with the default tolerances.
+pub fn check_episode_file(path: &Path) -> Result<ConformanceReport, EpisodeError> {
+    let file = load_episode(path)?;
+    let replayed = replay(&file, path)?;
+    let name = path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    Ok(compare(&file, &replayed, &name, Tolerances::default()))
+}
