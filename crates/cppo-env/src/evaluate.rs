@@ -92,6 +92,22 @@ impl OutcomeSummary {
     }
 }
 
+/// 95 % Wilson score interval (in percent) of `k` successes out of `n` trials; (0, 0)
+/// without trials. `z` = 1.959964 for 95 %.
+pub fn wilson_interval_pct(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 0.0);
+    }
+    const Z: f64 = 1.959_963_984_540_054;
+    let n_f = n as f64;
+    let p = k as f64 / n_f;
+    let z2 = Z * Z;
+    let denom = 1.0 + z2 / n_f;
+    let centre = (p + z2 / (2.0 * n_f)) / denom;
+    let half = Z * (p * (1.0 - p) / n_f + z2 / (4.0 * n_f * n_f)).sqrt() / denom;
+    (100.0 * (centre - half).max(0.0), 100.0 * (centre + half).min(1.0))
+}
+
 /// Play `episodes` episodes on copies of `env` with fresh drivers from `make_driver`, with exactly `n_sv`
 /// surrounding vehicles (or the config's count when `None`).
 pub fn evaluate<D: Driver>(
@@ -128,6 +144,18 @@ mod tests {
         let total: f64 = Outcome::ALL.iter().map(|&o| s.percent(o)).sum();
         assert!((total - 100.0).abs() < 1e-9);
         assert!(a.iter().all(|e| e.n_sv == 3));
+    }
+
+    #[test]
+    fn wilson_interval_matches_published_values() {
+        // 8 of 10: (49.0 %, 94.3 %); 0 of 200: (0, 1.88 %); 200 of 200: (98.12 %, 100 %).
+        let (lo, hi) = wilson_interval_pct(8, 10);
+        assert!((lo - 49.02).abs() < 0.01 && (hi - 94.33).abs() < 0.01, "{lo} {hi}");
+        let (lo, hi) = wilson_interval_pct(0, 200);
+        assert!(lo.abs() < 1e-9 && (hi - 1.884).abs() < 0.01, "{lo} {hi}");
+        let (lo, hi) = wilson_interval_pct(200, 200);
+        assert!((lo - 98.116).abs() < 0.01 && (hi - 100.0).abs() < 1e-9, "{lo} {hi}");
+        assert_eq!(wilson_interval_pct(0, 0), (0.0, 0.0));
     }
 
     #[test]
