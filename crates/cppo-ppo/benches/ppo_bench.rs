@@ -23,9 +23,20 @@ const NUM_ACTIONS: usize = 5;
 
 fn train_step_ms(batch: usize, iterations: usize) -> f64 {
     let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
-    let mut net = MlpActorCritic::new(OBS_DIM, NUM_ACTIONS, &[128], &[64], Activation::Tanh, &mut rng);
-    let obs: Vec<f32> = (0..batch * OBS_DIM).map(|_| rng.gen_range(-1.0..1.0)).collect();
-    let actions: Vec<u32> = (0..batch).map(|_| rng.gen_range(0..NUM_ACTIONS as u32)).collect();
+    let mut net = MlpActorCritic::new(
+        OBS_DIM,
+        NUM_ACTIONS,
+        &[128],
+        &[64],
+        Activation::Tanh,
+        &mut rng,
+    );
+    let obs: Vec<f32> = (0..batch * OBS_DIM)
+        .map(|_| rng.gen_range(-1.0..1.0))
+        .collect();
+    let actions: Vec<u32> = (0..batch)
+        .map(|_| rng.gen_range(0..NUM_ACTIONS as u32))
+        .collect();
     let advantages: Vec<f32> = (0..batch).map(|_| rng.gen_range(-1.0..1.0)).collect();
     let returns: Vec<f32> = (0..batch).map(|_| rng.gen_range(-1.0..1.0)).collect();
     let mut logits = vec![0.0; batch * NUM_ACTIONS];
@@ -33,7 +44,10 @@ fn train_step_ms(batch: usize, iterations: usize) -> f64 {
     let mut scratch = vec![0.0f64; NUM_ACTIONS];
     let old_log_probs: Vec<f32> = (0..batch)
         .map(|r| {
-            log_softmax(&logits[r * NUM_ACTIONS..(r + 1) * NUM_ACTIONS], &mut scratch);
+            log_softmax(
+                &logits[r * NUM_ACTIONS..(r + 1) * NUM_ACTIONS],
+                &mut scratch,
+            );
             scratch[actions[r] as usize] as f32
         })
         .collect();
@@ -45,22 +59,55 @@ fn train_step_ms(batch: usize, iterations: usize) -> f64 {
     let mut actor_adam = Adam::new(net.params(ParamGroup::Actor).len());
     let mut critic_adam = Adam::new(net.params(ParamGroup::Critic).len());
     let hp = AdamParams::default();
+    let mut old_log_probs = old_log_probs;
+    let mut count = 0usize;
     let mut step = |net: &mut MlpActorCritic| {
         net.actor_forward(&obs, batch, &mut logits);
-        policy_loss_and_grad(&logits, NUM_ACTIONS, &actions, &old_log_probs, &advantages, 0.2, 0.0, &mut d_logits, &mut scratch);
+        // As in training, the reference policy is renewed every 20 steps (one update's epochs);
+        // a fixed reference would end with every sample clipped and all gradients zero.
+        if count % 20 == 0 {
+            for r in 0..batch {
+                log_softmax(
+                    &logits[r * NUM_ACTIONS..(r + 1) * NUM_ACTIONS],
+                    &mut scratch,
+                );
+                old_log_probs[r] = scratch[actions[r] as usize] as f32;
+            }
+        }
+        count += 1;
+        policy_loss_and_grad(
+            &logits,
+            NUM_ACTIONS,
+            &actions,
+            &old_log_probs,
+            &advantages,
+            0.2,
+            0.0,
+            &mut d_logits,
+            &mut scratch,
+        );
         net.critic_forward(&obs, batch, &mut values);
         value_loss_and_grad(&values, &returns, &old_values, None, 0.5, &mut d_values);
         net.actor_backward(&obs, &d_logits);
         net.critic_backward(&obs, &d_values);
         let norm: f64 = [ParamGroup::Actor, ParamGroup::Critic]
             .iter()
-            .map(|&g| net.params_and_grads_mut(g).1.iter().map(|&x| x as f64 * x as f64).sum::<f64>())
+            .map(|&g| {
+                net.params_and_grads_mut(g)
+                    .1
+                    .iter()
+                    .map(|&x| x as f64 * x as f64)
+                    .sum::<f64>()
+            })
             .sum::<f64>()
             .sqrt();
         let coef = 0.5 / (norm + 1e-6);
         if coef < 1.0 {
             for g in [ParamGroup::Actor, ParamGroup::Critic] {
-                net.params_and_grads_mut(g).1.iter_mut().for_each(|x| *x = (*x as f64 * coef) as f32);
+                net.params_and_grads_mut(g)
+                    .1
+                    .iter_mut()
+                    .for_each(|x| *x = (*x as f64 * coef) as f32);
             }
         }
         let (p, g) = net.params_and_grads_mut(ParamGroup::Actor);
@@ -80,8 +127,17 @@ fn train_step_ms(batch: usize, iterations: usize) -> f64 {
 
 fn inference_us(rows: usize, iterations: usize) -> f64 {
     let mut rng = rand_pcg::Pcg64::seed_from_u64(2);
-    let mut net = MlpActorCritic::new(OBS_DIM, NUM_ACTIONS, &[128], &[64], Activation::Tanh, &mut rng);
-    let obs: Vec<f32> = (0..rows * OBS_DIM).map(|_| rng.gen_range(-1.0..1.0)).collect();
+    let mut net = MlpActorCritic::new(
+        OBS_DIM,
+        NUM_ACTIONS,
+        &[128],
+        &[64],
+        Activation::Tanh,
+        &mut rng,
+    );
+    let obs: Vec<f32> = (0..rows * OBS_DIM)
+        .map(|_| rng.gen_range(-1.0..1.0))
+        .collect();
     let mut logits = vec![0.0; rows * NUM_ACTIONS];
     let mut values = vec![0.0; rows];
     let start = Instant::now();
@@ -93,13 +149,23 @@ fn inference_us(rows: usize, iterations: usize) -> f64 {
 }
 
 fn timing() {
-    let backend = if cfg!(feature = "matrixmultiply") { "matrixmultiply" } else { "gemm" };
+    let backend = if cfg!(feature = "matrixmultiply") {
+        "matrixmultiply"
+    } else {
+        "gemm"
+    };
     println!("== network timing (backend {backend}, obs {OBS_DIM}, actor 128 -> {NUM_ACTIONS}, critic 64 -> 1, 1 thread)");
     for &(batch, iterations) in &[(64usize, 20_000usize), (512, 4_000)] {
-        let best = (0..3).map(|_| train_step_ms(batch, iterations)).fold(f64::INFINITY, f64::min);
-        println!("training step, minibatch {batch:>3}: {best:.4} ms (best of 3 runs of {iterations})");
+        let best = (0..3)
+            .map(|_| train_step_ms(batch, iterations))
+            .fold(f64::INFINITY, f64::min);
+        println!(
+            "training step, minibatch {batch:>3}: {best:.4} ms (best of 3 runs of {iterations})"
+        );
     }
-    let best = (0..3).map(|_| inference_us(8, 50_000)).fold(f64::INFINITY, f64::min);
+    let best = (0..3)
+        .map(|_| inference_us(8, 50_000))
+        .fold(f64::INFINITY, f64::min);
     println!("rollout inference (actor + critic), 8 rows: {best:.2} us");
 }
 
@@ -110,12 +176,16 @@ fn cartpole() {
     println!("== CartPole-v1, PpoConfig::cartpole(), greedy evaluation on {EVAL_EPISODES} episodes every {EVAL_EVERY_STEPS} steps");
     let mut solved = 0;
     for seed in 0..5u64 {
-        let config = PpoConfig { seed, ..PpoConfig::cartpole() };
+        let config = PpoConfig {
+            seed,
+            ..PpoConfig::cartpole()
+        };
         // Whole updates only, so that training never exceeds the 100k-step budget.
         let batch = config.batch_size() as u64;
         let total = config.total_env_steps / batch * batch;
         let mut env = CartPoleVecEnv::new(config.num_envs);
-        let mut trainer = Trainer::new(config, env.obs_dim(), env.num_actions()).expect("valid config");
+        let mut trainer =
+            Trainer::new(config, env.obs_dim(), env.num_actions()).expect("valid config");
         let mut eval_env = CartPoleVecEnv::new(10);
         let mut first_solved: Option<u64> = None;
         let mut next_eval = EVAL_EVERY_STEPS;
@@ -129,7 +199,13 @@ fn cartpole() {
                     next_eval += EVAL_EVERY_STEPS;
                     let pause = Instant::now();
                     let mut policy = Policy::from_trainer(t);
-                    let r = evaluate(&mut policy, &mut eval_env, EVAL_EPISODES, ActionMode::Greedy, 1_000 + seed)?;
+                    let r = evaluate(
+                        &mut policy,
+                        &mut eval_env,
+                        EVAL_EPISODES,
+                        ActionMode::Greedy,
+                        1_000 + seed,
+                    )?;
                     train_s -= pause.elapsed().as_secs_f64();
                     let mean = r.mean_return();
                     if mean >= TARGET_RETURN && first_solved.is_none() {
@@ -145,7 +221,10 @@ fn cartpole() {
         if first_solved.is_some() {
             solved += 1;
         }
-        let curve: Vec<String> = evals.iter().map(|(s, m)| format!("{}k:{m:.0}", s / 1000)).collect();
+        let curve: Vec<String> = evals
+            .iter()
+            .map(|(s, m)| format!("{}k:{m:.0}", s / 1000))
+            .collect();
         println!(
             "seed {seed}: first mean >= {TARGET_RETURN} at {} steps; final ({final_step} steps) mean {final_mean:.1}; \
              training {train_s:.2} s ({:.0} steps/s)",
@@ -158,7 +237,10 @@ fn cartpole() {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
     let want = |name: &str| args.is_empty() || args.iter().any(|a| a == name);
     if want("timing") {
         timing();

@@ -67,11 +67,23 @@ impl Adam {
             .zip(self.exp_avg.iter_mut())
             .zip(self.exp_avg_sq.iter_mut())
         {
-            *m = b1 * *m + (1.0 - b1) * g;
-            *v = b2 * *v + (1.0 - b2) * g * g;
+            *m = flush_subnormal(b1 * *m + (1.0 - b1) * g);
+            *v = flush_subnormal(b2 * *v + (1.0 - b2) * g * g);
             let denom = v.sqrt() / bias2_sqrt + eps;
             *p -= step_size * *m / denom;
         }
+    }
+}
+
+/// Zero for subnormal numbers: a moment that decays under persistently zero gradients (dead
+/// units, fully clipped samples) would otherwise become subnormal, and subnormal arithmetic is
+/// about 100× slower on x86. The change is below 1.2e-38 and cannot affect the update.
+#[inline(always)]
+fn flush_subnormal(x: f32) -> f32 {
+    if x.abs() < f32::MIN_POSITIVE {
+        0.0
+    } else {
+        x
     }
 }
 
@@ -90,6 +102,18 @@ mod tests {
         assert!((p[1] - (-2.0 + 0.01 * 4.0 / (4.0 + 1e-5))).abs() < 1e-6);
         assert_eq!(p[2], 0.5);
         assert_eq!(adam.step, 1);
+    }
+
+    #[test]
+    fn moments_under_zero_gradients_decay_to_exact_zero() {
+        let mut p = vec![1.0f32];
+        let mut adam = Adam::new(1);
+        adam.update(&mut p, &[1e-3], 0.01, &AdamParams::default());
+        for _ in 0..2000 {
+            adam.update(&mut p, &[0.0], 0.01, &AdamParams::default());
+        }
+        assert_eq!(adam.exp_avg[0], 0.0);
+        assert!(adam.exp_avg_sq[0] > 0.0 && adam.exp_avg_sq[0].is_normal());
     }
 
     #[test]

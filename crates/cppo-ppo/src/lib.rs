@@ -8,7 +8,7 @@
 //!
 //! Data flow: [`VecEnv`] → [`Trainer::collect_and_update`] (rollout → [`RolloutBuffer`] → GAE →
 //! epochs of minibatch steps on a [`PolicyValueNet`]) → [`UpdateReport`] →
-//! [`Trainer::save_checkpoint`] → [`Policy::load`] → [`evaluate`].
+//! [`Trainer::save_checkpoint`] → [`Policy::load`] → [`evaluate()`].
 //!
 //! ```
 //! use cppo_ppo::{CartPoleVecEnv, PpoConfig, Trainer, VecEnv};
@@ -18,6 +18,8 @@
 //! let report = trainer.collect_and_update(&mut env, 0.2).unwrap();
 //! assert_eq!(report.metrics.global_step, 256);
 //! ```
+
+#![warn(missing_docs)]
 
 pub mod activation;
 pub mod adam;

@@ -572,6 +572,11 @@ impl<N: PolicyValueNet> Trainer<N> {
         let mut sums = LearnStats::default();
         'epochs: for epoch in 0..cfg.epochs {
             sums.epochs_completed += 1;
+            // A fresh permutation of 0..batch per epoch, so that no shuffling state outlives
+            // the update (resume needs only the generator).
+            for (i, slot) in self.indices.iter_mut().enumerate() {
+                *slot = i;
+            }
             self.indices.shuffle(&mut self.rng);
             for mb_index in 0..cfg.minibatches_per_epoch() {
                 let idx = &self.indices[mb_index * m..(mb_index + 1) * m];
