@@ -152,8 +152,9 @@ pub struct SimulationConfig {
     /// step takes 0.6 s), and one decision every 0.2 s (1.8 m at 9 m/s) is fine enough to
     /// time a gap; highway-env's 1 Hz lets the ego travel 9 m blind between decisions.
     pub policy_frequency_hz: u32,
-    /// Episode time limit (s); reaching it is a time-out. Default 20 (a left turn from the
-    /// farthest start is about 110 m, 12 s at 9 m/s, leaving time to wait for a gap).
+    /// Episode time limit (s); reaching it is a time-out. Default 30: a left turn from the
+    /// farthest start is about 110 m, 12 s at 9 m/s, and the traffic is timed to meet the
+    /// ego in the box, so yielding to one or two vehicles costs another 5–10 s.
     pub duration_s: f64,
 }
 
@@ -162,7 +163,7 @@ impl Default for SimulationConfig {
         SimulationConfig {
             simulation_frequency_hz: 15,
             policy_frequency_hz: 5,
-            duration_s: 20.0,
+            duration_s: 30.0,
         }
     }
 }

@@ -59,8 +59,8 @@ impl Driver for RandomDriver {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RuleDriverParams {
-    /// Safety margin (s): go only if no conflicting vehicle reaches the box within the time
-    /// the ego needs to clear it plus this. Default 1.5.
+    /// Safety margin (s): go only if no other vehicle's box occupancy window comes within
+    /// this of the ego's. Default 1.5.
     pub time_gap_s: f64,
     /// Distance before the stop line (m) from which the driver checks for conflicts.
     /// Default 35.
@@ -68,9 +68,9 @@ pub struct RuleDriverParams {
     /// Distance before the stop line (m) under which a waiting ego stops (target 0) rather
     /// than creeping. Default 14.
     pub stop_distance_m: f64,
-    /// Cruise speed assumed for the time to clear the box (m/s). Default 7.
+    /// Lowest speed assumed for the ego's time to reach and clear the box (m/s). Default 7.
     pub clearing_speed_mps: f64,
-    /// Length of the ego's path to clear beyond the box (m). Default 6.
+    /// Length added to the ego's path through the box (m). Default 6.
     pub clearing_margin_m: f64,
     /// A vehicle within this distance ahead of the ego (m) makes it slow down. Default 10.
     pub follow_distance_m: f64,
@@ -88,6 +88,12 @@ impl Default for RuleDriverParams {
         }
     }
 }
+
+/// Path length through the box assumed for other vehicles (m): about the longest
+/// movement (a left turn, 27 m, or straight, 30 m) plus a body length.
+const BOX_PATH_M: f64 = 35.0;
+/// A vehicle slower than this on its approach is taken to be waiting at its line (m/s).
+const WAITING_SPEED_MPS: f64 = 1.0;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Segment {
@@ -128,20 +134,31 @@ impl RuleDriver {
         RuleDriver { params }
     }
 
-    /// Seconds until `v` reaches the box, 0 if it is in it, `None` once it has passed it
-    /// (or is on the ego's own arm).
-    fn time_to_box(network: &RoadNetwork, v: &Vehicle) -> Option<f64> {
+    /// The time window (s from now) during which `v` occupies the box: `None` once it
+    /// has passed it, is on the ego's own arm, or is crashed (a crashed vehicle is a
+    /// static obstacle, handled by the follow test).
+    fn box_window(network: &RoadNetwork, v: &Vehicle) -> Option<(f64, f64)> {
+        if v.crashed {
+            return None;
+        }
         let li = v.lane_index;
+        let lane = network.lane(li);
+        let s = lane.local_coordinates(v.position).0;
+        let speed = v.speed.max(0.5);
         match segment(network, li) {
             Segment::Approach => {
                 if arm_of(network.node_name(li.from)) == Some(0) {
                     return None;
                 }
-                let lane = network.lane(li);
-                let d = lane.length_m - lane.local_coordinates(v.position).0;
-                Some(d.max(0.0) / v.speed.max(0.1))
+                if v.speed < WAITING_SPEED_MPS {
+                    // Waiting at its line (usually yielding to the ego): the regulation
+                    // keeps it there while the ego's path conflicts with its own.
+                    return None;
+                }
+                let t_in = (lane.length_m - s).max(0.0) / speed;
+                Some((t_in, t_in + BOX_PATH_M / speed))
             }
-            Segment::Junction => Some(0.0),
+            Segment::Junction => Some((0.0, (lane.length_m - s).max(0.0) / speed)),
             _ => None,
         }
     }
@@ -210,11 +227,16 @@ impl Driver for RuleDriver {
                     Movement::Left => 27.0,
                     Movement::Straight => 30.0,
                     Movement::Right => 14.0,
-                };
-                let t_clear = (d_line + path_m + p.clearing_margin_m) / p.clearing_speed_mps;
+                } + p.clearing_margin_m;
+                // The ego's box window at (at least) the clearing speed.
+                let v_ego = ego.speed.max(p.clearing_speed_mps);
+                let t_in = d_line / v_ego;
+                let t_out = t_in + path_m / v_ego;
                 let conflict = env.world().vehicles.iter().any(|v| {
                     v.id != ego.id
-                        && Self::time_to_box(network, v).is_some_and(|t| t < t_clear + p.time_gap_s)
+                        && Self::box_window(network, v).is_some_and(|(a, b)| {
+                            a < t_out + p.time_gap_s && b > t_in - p.time_gap_s
+                        })
                 });
                 if !conflict {
                     Self::speed_action(ego, top)
