@@ -443,3 +443,269 @@ impl World {
         kinematics::on_road(v, &self.network)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vehicle::controller::plan_route_to;
+    use crate::vehicle::{IdmParams, VehicleParams};
+
+    fn node(net: &RoadNetwork, name: &str) -> crate::road::network::NodeId {
+        net.node_id(name).unwrap()
+    }
+
+    /// An IDM vehicle at s on `(from, to, 0)` heading for `dest`.
+    fn idm_on(
+        net: &RoadNetwork,
+        id: u32,
+        from: &str,
+        to: &str,
+        s: f64,
+        speed: f64,
+        dest: &str,
+    ) -> Vehicle {
+        let lane = net.lane(net.lane_index(from, to, 0).unwrap());
+        let mut v = Vehicle::idm(
+            id,
+            net,
+            lane.position(s, 0.0),
+            lane.heading_at(s),
+            speed,
+            None,
+            IdmParams::INTERSECTION,
+        );
+        plan_route_to(&mut v, net, node(net, dest), None);
+        v
+    }
+
+    fn ego_on(net: &RoadNetwork, id: u32, from: &str, to: &str, s: f64, dest: &str) -> Vehicle {
+        let lane = net.lane(net.lane_index(from, to, 0).unwrap());
+        let mut v = Vehicle::ego(
+            id,
+            net,
+            lane.position(s, 0.0),
+            lane.heading_at(s),
+            9.0,
+            None,
+            &[0.0, 4.5, 9.0],
+            VehicleParams::HIGHWAY_ENV,
+        );
+        plan_route_to(&mut v, net, node(net, dest), None);
+        v
+    }
+
+    fn busy_world(quirks: Quirks) -> World {
+        let net = RoadNetwork::intersection(1);
+        let mut vehicles = vec![
+            idm_on(&net, 0, "o1", "ir1", 80.0, 8.0, "o3"),
+            idm_on(&net, 1, "o3", "ir3", 85.0, 8.5, "o0"),
+            idm_on(&net, 2, "o2", "ir2", 90.0, 7.5, "o1"),
+            idm_on(&net, 3, "o1", "ir1", 60.0, 9.0, "o2"),
+        ];
+        vehicles.push(ego_on(&net, 9, "o0", "ir0", 70.0, "o1"));
+        let mut world = World::new(
+            net,
+            SimParams {
+                quirks,
+                ..SimParams::default()
+            },
+        )
+        .unwrap();
+        world.vehicles = vehicles;
+        world
+    }
+
+    #[test]
+    fn params_defaults_and_validation() {
+        let p = SimParams::default();
+        p.validate().unwrap();
+        assert_eq!(p.frames_per_policy_step(), 15);
+        assert_eq!(p.regulation_period_steps(), 7);
+        assert_eq!(p.dt_s(), 1.0 / 15.0);
+        let bad = SimParams {
+            policy_frequency_hz: 0,
+            ..p
+        };
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("policy_frequency_hz"));
+        let bad = SimParams {
+            policy_frequency_hz: 30,
+            ..p
+        };
+        assert!(bad.validate().is_err());
+        let bad = SimParams {
+            simulation_frequency_hz: 0,
+            ..p
+        };
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("simulation_frequency_hz"));
+        let mut bad = p;
+        bad.regulation.frequency_hz = -1.0;
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("frequency_hz"));
+        assert_eq!(
+            SimParams {
+                policy_frequency_hz: 5,
+                ..p
+            }
+            .frames_per_policy_step(),
+            3
+        );
+    }
+
+    #[test]
+    fn stepping_is_deterministic_and_counts_frames() {
+        for quirks in [Quirks::highway_env_1_12(), Quirks::default()] {
+            let mut a = busy_world(quirks);
+            let mut b = busy_world(quirks);
+            let (mut regulation_frames, mut yielding) = (0, 0);
+            for k in 0..8 {
+                let action = Some(MetaAction::ALL[k % 5]);
+                a.policy_step_with(action, |vehicles, _, r| {
+                    regulation_frames += u32::from(r.regulation_ran);
+                    yielding += vehicles.iter().filter(|v| v.is_yielding).count();
+                });
+                b.policy_step(action);
+            }
+            assert!(yielding > 0, "the scene has right-of-way conflicts");
+            assert_eq!(a.vehicles, b.vehicles);
+            assert_eq!(a.clock, b.clock);
+            assert_eq!(a.clock.env_steps, 120);
+            assert_eq!(a.clock.road_steps, 120);
+            assert_eq!(a.clock.time_s, 8.0);
+            assert_eq!(regulation_frames, 120 / 7);
+            assert!(a
+                .vehicles
+                .iter()
+                .all(|v| v.position.is_finite() && v.speed.is_finite()));
+        }
+    }
+
+    #[test]
+    fn quirks_change_the_traffic() {
+        let mut a = busy_world(Quirks::highway_env_1_12());
+        let mut b = busy_world(Quirks::default());
+        for _ in 0..6 {
+            a.policy_step(Some(MetaAction::Idle));
+            b.policy_step(Some(MetaAction::Idle));
+        }
+        assert_ne!(a.vehicles, b.vehicles);
+    }
+
+    #[test]
+    fn uturn_after_the_exit_only_with_the_quirk() {
+        for (quirk, want_to) in [(true, "ir1"), (false, "o1")] {
+            let quirks = Quirks {
+                uturn_after_exit: quirk,
+                ..Quirks::default()
+            };
+            let net = RoadNetwork::intersection(1);
+            let mut ego = ego_on(&net, 0, "il1", "o1", 98.0, "o1");
+            ego.route.clear();
+            ego.route.push(ego.lane_index.to_route_entry());
+            crate::vehicle::behavior::ego_act(&mut ego, &net, None, &quirks);
+            assert_eq!(
+                net.node_name(ego.target_lane_index.to),
+                want_to,
+                "quirk {quirk}"
+            );
+            if !quirk {
+                assert_eq!(ego.route.len(), 1, "the exhausted route is kept");
+                assert!(
+                    ego.action.steering_rad.abs() < 1e-9,
+                    "steers along the exit"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn swept_contact_crashes_early_only_with_the_quirk() {
+        let net = RoadNetwork::intersection(1);
+        // Nose to tail, 5.05 m apart (0.05 m gap), the follower 3 m/s faster: the swept
+        // test sees contact within one step, the bodies do not touch yet.
+        let lane = net.lane(net.lane_index("o1", "ir1", 0).unwrap());
+        let make = |id, s: f64, speed| {
+            Vehicle::idm(
+                id,
+                &net,
+                lane.position(s, 0.0),
+                lane.heading_at(s),
+                speed,
+                None,
+                IdmParams::INTERSECTION,
+            )
+        };
+        for quirk in [true, false] {
+            let quirks = Quirks {
+                collision_early_crash: quirk,
+                ..Quirks::default()
+            };
+            let mut vehicles = vec![make(0, 50.0, 10.0), make(1, 55.05, 7.0)];
+            collide_pair(&mut vehicles, 0, 1, 1.0 / 15.0, &quirks);
+            assert_eq!(vehicles[0].impact.is_some(), quirk, "quirk {quirk}: impact");
+            assert!(!vehicles[0].crashed && !vehicles[1].crashed);
+            // Overlapping bodies crash in both modes.
+            let mut vehicles = vec![make(0, 50.0, 10.0), make(1, 54.0, 7.0)];
+            collide_pair(&mut vehicles, 0, 1, 1.0 / 15.0, &quirks);
+            assert!(vehicles[0].crashed && vehicles[1].crashed);
+        }
+    }
+
+    #[test]
+    fn arrival_and_clean_up() {
+        let net = RoadNetwork::intersection(1);
+        let any = Quirks::highway_env_1_12();
+        let strict = Quirks::default();
+        // The ego heads for o1 but is 30 m down the east exit.
+        let mut ego = ego_on(&net, 0, "o0", "ir0", 10.0, "o1");
+        let exit = net.lane(net.lane_index("il3", "o3", 0).unwrap());
+        ego.position = exit.position(30.0, 0.0);
+        ego.heading = exit.heading_at(30.0);
+        ego.lane_index = net.lane_index("il3", "o3", 0).unwrap();
+        assert!(has_arrived(&ego, &net, ARRIVAL_EXIT_DISTANCE_M, &any));
+        assert!(!has_arrived(&ego, &net, ARRIVAL_EXIT_DISTANCE_M, &strict));
+        let mut on_destination = ego_on(&net, 1, "il1", "o1", 30.0, "o1");
+        on_destination.route.truncate(1);
+        assert!(has_arrived(
+            &on_destination,
+            &net,
+            ARRIVAL_EXIT_DISTANCE_M,
+            &strict
+        ));
+        on_destination.position = net.lane(on_destination.lane_index).position(20.0, 0.0);
+        assert!(!has_arrived(
+            &on_destination,
+            &net,
+            ARRIVAL_EXIT_DISTANCE_M,
+            &any
+        ));
+
+        let mut world = World::new(net, SimParams::default()).unwrap();
+        let leaving = idm_on(&world.network, 5, "il2", "o2", 81.0, 8.0, "o2");
+        let staying = idm_on(&world.network, 6, "il2", "o2", 79.0, 8.0, "o2");
+        let mut routeless = idm_on(&world.network, 7, "o1", "ir1", 30.0, 8.0, "o3");
+        routeless.has_route = false;
+        routeless.route.clear();
+        let mut ego_leaving = ego_on(&world.network, 8, "il2", "o2", 90.0, "o2");
+        ego_leaving.route.truncate(1);
+        world.vehicles = vec![leaving, staying, routeless, ego_leaving];
+        let mut removed = Vec::new();
+        world.remove_leaving_vehicles(&mut removed);
+        assert_eq!(removed, vec![5, 7]);
+        let ids: Vec<u32> = world.vehicles.iter().map(|v| v.id).collect();
+        assert_eq!(ids, vec![6, 8]);
+        assert_eq!(world.ego_index(), Some(1));
+        assert_eq!(world.index_of(6), Some(0));
+        assert!(world.vehicle(5).is_none());
+    }
+}
