@@ -834,3 +834,64 @@ pub fn check_episode_file(path: &Path) -> Result<ConformanceReport, EpisodeError
     );
     Ok(compare(&file, &replayed, &name, Tolerances::default()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn report_lines() {
+        let mut r = ConformanceReport {
+            file: "a.json".into(),
+            passed: true,
+            steps: 2,
+            frames: 30,
+            max_position_error_m: 1.5e-15,
+            max_heading_error_rad: 0.0,
+            max_speed_error_mps: 2e-16,
+            mismatches: 0,
+            first_divergence: None,
+        };
+        assert_eq!(
+            r.to_string(),
+            "a.json PASS steps=2 frames=30 max_pos_err=1.500e-15 m max_heading_err=0.000e0 rad max_speed_err=2.000e-16 m/s"
+        );
+        r.passed = false;
+        r.mismatches = 3;
+        r.first_divergence = Some(Divergence {
+            step: Some(1),
+            frame: Some(20),
+            vehicle_id: Some(4),
+            field: "x".into(),
+            detail: "got 1e0, want 2e0 (|diff| 1.000e0)".into(),
+        });
+        let line = r.to_string();
+        assert!(line.starts_with("a.json FAIL"), "{line}");
+        assert!(line.ends_with("mismatches=3 first_divergence: frame 20 (step 1) vehicle 4 field x: got 1e0, want 2e0 (|diff| 1.000e0)"));
+        let d = Divergence {
+            step: None,
+            frame: None,
+            vehicle_id: None,
+            field: "obs[0][1]".into(),
+            detail: "d".into(),
+        };
+        assert_eq!(d.to_string(), "reset field obs[0][1]: d");
+    }
+
+    #[test]
+    fn action_tables() {
+        assert_eq!(meta_action_names(true, true).len(), 5);
+        assert_eq!(
+            meta_action_names(false, true),
+            &["SLOWER", "IDLE", "FASTER"]
+        );
+        assert_eq!(
+            meta_action_names(true, false),
+            &["LANE_LEFT", "IDLE", "LANE_RIGHT"]
+        );
+        assert!(meta_action_names(false, false).is_empty());
+        for name in meta_action_names(true, true) {
+            assert!(MetaAction::from_name(name).is_some());
+        }
+    }
+}

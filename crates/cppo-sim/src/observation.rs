@@ -430,3 +430,110 @@ pub fn observed_indices(
     select(config, network, vehicles, observer, quirks, scratch);
     scratch.candidates.iter().map(|&(_, k)| k).collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vehicle::{IdmParams, Vehicle};
+    use proptest::prelude::*;
+
+    fn car(net: &RoadNetwork, id: u32, x: f64, y: f64, heading: f64, speed: f64) -> Vehicle {
+        Vehicle::idm(
+            id,
+            net,
+            Vec2::new(x, y),
+            heading,
+            speed,
+            None,
+            IdmParams::INTERSECTION,
+        )
+    }
+
+    proptest! {
+        #[test]
+        fn insertion_sort_is_the_stable_sort(keys in prop::collection::vec(0u8..6, 0..40)) {
+            let mut items: Vec<(f64, usize)> = keys.iter().enumerate().map(|(i, &k)| (f64::from(k), i)).collect();
+            let mut want = items.clone();
+            want.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+            stable_sort_by_key(&mut items);
+            prop_assert_eq!(items, want);
+        }
+    }
+
+    #[test]
+    fn rows_padding_relative_and_cut() {
+        let net = RoadNetwork::intersection(1);
+        let up = -std::f64::consts::FRAC_PI_2;
+        let vehicles = vec![
+            car(&net, 0, 2.0, 30.0, up, 8.0),  // 20 m ahead of the ego
+            car(&net, 1, 2.0, 62.0, up, 8.0),  // 12 m behind: cut
+            car(&net, 2, 2.0, 55.0, up, 8.0),  // 5 m behind: kept
+            car(&net, 3, 2.0, 50.0, up, 10.0), // the ego
+            car(&net, 4, 2.0, 300.0, up, 8.0), // beyond 200 m
+        ];
+        let mut config = KinematicsConfig::intersection();
+        config.vehicles_count = 4;
+        let mut scratch = ObservationScratch::default();
+        let quirks = Quirks::highway_env_1_12();
+        assert_eq!(
+            observed_indices(&config, &net, &vehicles, 3, &quirks, &mut scratch),
+            vec![2, 0]
+        );
+        let mut out = vec![9.0f32; config.len()];
+        let rows = observe(&config, &net, &vehicles, 3, &quirks, &mut scratch, &mut out);
+        assert_eq!(rows, 3);
+        // Ego row: presence, x/100, y/100, vx/20, vy/20, cos, sin.
+        assert_eq!(out[0], 1.0);
+        assert!((out[2] - 0.5).abs() < 1e-7 && (out[4] + 0.5).abs() < 1e-7);
+        assert!(out[3 * 7..].iter().all(|&x| x == 0.0), "padding row");
+        // Relative, raw: the kept vehicle 5 m behind.
+        config.absolute = false;
+        config.normalize = false;
+        observe(&config, &net, &vehicles, 3, &quirks, &mut scratch, &mut out);
+        assert!(
+            (out[7 + 2] - 5.0).abs() < 1e-6,
+            "y relative to the ego: {}",
+            out[9]
+        );
+        assert!(
+            (out[7 + 4] - 2.0).abs() < 1e-6,
+            "vy relative: ego −10, other −8"
+        );
+        assert!((out[2] - 50.0).abs() < 1e-6, "the ego row stays absolute");
+        // see_behind keeps the vehicle 12 m behind.
+        config.see_behind = true;
+        assert_eq!(
+            observed_indices(&config, &net, &vehicles, 3, &quirks, &mut scratch),
+            vec![2, 1, 0]
+        );
+        // Default ranges without features_range: x ±200.
+        config.features_range = None;
+        config.normalize = true;
+        config.absolute = true;
+        observe(&config, &net, &vehicles, 3, &quirks, &mut scratch, &mut out);
+        assert!((out[1] - 0.01).abs() < 1e-7);
+    }
+
+    #[test]
+    fn features_by_name_and_validation() {
+        for f in Feature::ALL {
+            assert_eq!(Feature::from_name(f.name()), Some(f));
+        }
+        assert_eq!(Feature::from_name("speed"), None);
+        KinematicsConfig::intersection().validate().unwrap();
+        let bad = KinematicsConfig {
+            vehicles_count: 0,
+            ..KinematicsConfig::intersection()
+        };
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("vehicles_count"));
+        let bad = KinematicsConfig {
+            features_range: Some(vec![(Feature::X, [1.0, 1.0])]),
+            ..KinematicsConfig::intersection()
+        };
+        assert!(bad.validate().unwrap_err().to_string().contains("x"));
+    }
+}

@@ -323,3 +323,104 @@ pub fn enforce_road_rules(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vehicle::controller::plan_route_to;
+    use crate::vehicle::IdmParams;
+
+    #[test]
+    fn stock_constants() {
+        let p = RegulationParams::default();
+        p.validate().unwrap();
+        assert_eq!(p.sample_count(), 11);
+        assert_eq!(p.sample_time(0), 0.25);
+        assert_eq!(p.sample_time(10), 2.75);
+        assert_eq!(p.period_steps(1.0 / 15.0), 7);
+        assert_eq!(p.period_steps(1.0 / 10.0), 5);
+        let bad = RegulationParams {
+            prediction_step_s: 0.0,
+            ..p
+        };
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("prediction_step_s"));
+        let bad = RegulationParams {
+            horizon_s: 100.0,
+            ..p
+        };
+        assert!(bad.validate().is_err());
+    }
+
+    /// A vertical (priority 1) and a horizontal (priority 3) vehicle about to cross.
+    #[test]
+    fn the_lower_priority_yields_and_is_released_next_tick() {
+        let net = RoadNetwork::intersection(1);
+        let make = |id, from: &str, to: &str, s: f64, dest: &str| {
+            let lane = net.lane(net.lane_index(from, to, 0).unwrap());
+            let mut v = Vehicle::idm(
+                id,
+                &net,
+                lane.position(s, 0.0),
+                lane.heading_at(s),
+                8.0,
+                None,
+                IdmParams::INTERSECTION,
+            );
+            plan_route_to(&mut v, &net, net.node_id(dest).unwrap(), None);
+            v
+        };
+        for quirks in [Quirks::highway_env_1_12(), Quirks::default()] {
+            let mut vehicles = vec![
+                make(0, "o0", "ir0", 92.0, "o2"),
+                make(1, "o1", "ir1", 92.0, "o3"),
+            ];
+            let params = RegulationParams::default();
+            assert!(is_conflict_possible(
+                &vehicles[0],
+                &vehicles[1],
+                &net,
+                &params,
+                &quirks
+            ));
+            assert!(first_must_yield(&vehicles[0], &vehicles[1], &net, &quirks));
+            let mut scratch = RegulationScratch::default();
+            enforce_road_rules(&mut vehicles, &net, &params, &quirks, &mut scratch);
+            assert!(vehicles[0].is_yielding && vehicles[0].target_speed == 0.0);
+            assert!(!vehicles[1].is_yielding);
+            // Far apart: released at the next tick.
+            vehicles[1].position = Vec2::new(-200.0, 2.0);
+            enforce_road_rules(&mut vehicles, &net, &params, &quirks, &mut scratch);
+            assert!(!vehicles[0].is_yielding);
+            let want = if quirks.yield_release_to_speed_limit {
+                10.0
+            } else {
+                8.0
+            };
+            assert_eq!(vehicles[0].target_speed, want);
+        }
+    }
+
+    #[test]
+    fn equal_priorities_make_the_one_behind_yield() {
+        let net = RoadNetwork::intersection(1);
+        let lane = net.lane(net.lane_index("o1", "ir1", 0).unwrap());
+        let at = |s: f64| {
+            Vehicle::idm(
+                0,
+                &net,
+                lane.position(s, 0.0),
+                lane.heading_at(s),
+                8.0,
+                None,
+                IdmParams::INTERSECTION,
+            )
+        };
+        let (behind, ahead) = (at(50.0), at(53.0));
+        assert!(first_must_yield(&behind, &ahead, &net, &Quirks::default()));
+        assert!(!first_must_yield(&ahead, &behind, &net, &Quirks::default()));
+    }
+}

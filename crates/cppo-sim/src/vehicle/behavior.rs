@@ -567,3 +567,151 @@ pub fn idm_act_at(
     }
     idm_act(me, Others::new(before, after), network, search, quirks);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Vec2;
+    use proptest::prelude::*;
+
+    fn car(net: &RoadNetwork, id: u32, lane: (&str, &str, u8), s: f64, speed: f64) -> Vehicle {
+        let l = net.lane(net.lane_index(lane.0, lane.1, lane.2).unwrap());
+        Vehicle::idm(
+            id,
+            net,
+            l.position(s, 0.0),
+            l.heading_at(s),
+            speed,
+            None,
+            IdmParams::INTERSECTION,
+        )
+    }
+
+    proptest! {
+        #[test]
+        fn others_skip_exactly_the_taken_out_vehicle(n in 1usize..8, k in 0usize..8) {
+            let net = RoadNetwork::intersection(1);
+            let k = k % n;
+            let vehicles: Vec<Vehicle> = (0..n).map(|i| car(&net, i as u32, ("o1", "ir1", 0), 10.0 * i as f64, 5.0)).collect();
+            let others = Others::excluding(&vehicles, k);
+            let ids: Vec<usize> = others.iter().map(|(i, v)| { assert_eq!(v.id as usize, i); i }).collect();
+            let want: Vec<usize> = (0..n).filter(|&i| i != k).collect();
+            prop_assert_eq!(&ids, &want);
+            for i in want {
+                prop_assert_eq!(others.get(i).id as usize, i);
+            }
+            prop_assert_eq!(others.gap_index(), k);
+        }
+    }
+
+    #[test]
+    fn neighbours_ties_and_margin() {
+        let net = RoadNetwork::intersection(1);
+        let lane = ("o1", "ir1", 0);
+        let mut vehicles = vec![
+            car(&net, 0, lane, 50.0, 8.0),
+            car(&net, 1, lane, 60.0, 8.0),
+            car(&net, 2, lane, 60.0, 8.0),
+            car(&net, 3, lane, 40.0, 8.0),
+            car(&net, 4, lane, 40.0, 8.0),
+            car(&net, 5, lane, 55.0, 8.0),
+        ];
+        // Vehicle 5 sits 3.5 m to the side: outside the 1 m margin (|r| ≤ 3).
+        vehicles[5].position += Vec2::new(0.0, 3.5);
+        let index = net.lane_index(lane.0, lane.1, lane.2).unwrap();
+        let n = neighbour_vehicles(
+            &net,
+            index,
+            vehicles[0].position,
+            Others::excluding(&vehicles, 0),
+            NeighbourSearch::SingleLane,
+        );
+        // Front tie: the last seen wins; rear tie: the first seen wins.
+        assert_eq!(
+            n,
+            Neighbours {
+                front: Some(2),
+                rear: Some(3)
+            }
+        );
+    }
+
+    #[test]
+    fn desired_gap_floor() {
+        let net = RoadNetwork::intersection(1);
+        let slow = car(&net, 0, ("o1", "ir1", 0), 50.0, 1.0);
+        let fast = car(&net, 1, ("o1", "ir1", 0), 60.0, 20.0);
+        let idm = IdmParams::INTERSECTION;
+        let raw = desired_gap(&idm, &slow, &fast, true, false);
+        assert!(raw < idm.distance_wanted_m, "{raw}");
+        assert_eq!(
+            desired_gap(&idm, &slow, &fast, true, true),
+            idm.distance_wanted_m
+        );
+    }
+
+    #[test]
+    fn mobil_leaves_a_blocked_lane_when_the_route_allows_it() {
+        let net = RoadNetwork::intersection(2);
+        // On the two-lane straight road (route head id None): a stopped car 12 m ahead.
+        let mut me = car(&net, 0, ("ir1", "il3", 0), 2.0, 8.0);
+        me.route = vec![crate::road::network::RouteEntry {
+            from: me.lane_index.from,
+            to: me.lane_index.to,
+            id: None,
+        }];
+        me.has_route = true;
+        me.timer_s = 1.5;
+        let blocker = car(&net, 1, ("ir1", "il3", 0), 14.0, 0.0);
+        let vehicles = vec![me.clone(), blocker];
+        let quirks = Quirks::highway_env_1_12();
+        change_lane_policy(
+            &mut me,
+            Others::excluding(&vehicles, 0),
+            &net,
+            NeighbourSearch::SingleLane,
+            &quirks,
+        );
+        assert_eq!(me.target_lane_index.id, 1, "moves to the free lane");
+        assert_eq!(me.timer_s, 0.0);
+        // Not before the lane-change delay.
+        let mut me2 = vehicles[0].clone();
+        me2.timer_s = 0.5;
+        change_lane_policy(
+            &mut me2,
+            Others::excluding(&vehicles, 0),
+            &net,
+            NeighbourSearch::SingleLane,
+            &quirks,
+        );
+        assert_eq!(me2.target_lane_index.id, 0);
+    }
+
+    #[test]
+    fn connected_lanes_see_across_the_stop_line() {
+        let net = RoadNetwork::intersection(1);
+        let me = car(&net, 0, ("o1", "ir1", 0), 96.0, 8.0);
+        let ahead = car(&net, 1, ("ir1", "il3", 0), 6.0, 8.0);
+        let vehicles = vec![me, ahead];
+        let lane = vehicles[0].lane_index;
+        let single = neighbour_vehicles(
+            &net,
+            lane,
+            vehicles[0].position,
+            Others::excluding(&vehicles, 0),
+            NeighbourSearch::SingleLane,
+        );
+        assert_eq!(
+            single.front, None,
+            "6 m into the next lane is beyond L + 5 on this one"
+        );
+        let connected = neighbour_vehicles(
+            &net,
+            lane,
+            vehicles[0].position,
+            Others::excluding(&vehicles, 0),
+            NeighbourSearch::ConnectedLanes,
+        );
+        assert_eq!(connected.front, Some(1));
+    }
+}
