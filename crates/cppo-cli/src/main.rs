@@ -5,6 +5,7 @@
 //! Nothing panics on bad input.
 
 mod commands;
+mod episode_render;
 mod error;
 mod task_config;
 
@@ -22,6 +23,8 @@ struct Cli {
 enum Command {
     /// Run a reference driver (rule-based or random) and print outcome rates.
     Simulate(commands::simulate::Args),
+    /// Draw one episode: an animated GIF, a frame, or a figure of chosen timesteps.
+    Render(commands::render::Args),
     /// Replay recorded highway-env episodes and compare them frame by frame.
     Conformance(commands::conformance::Args),
 }
@@ -37,6 +40,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Simulate(args) => commands::simulate::run(args),
+        Command::Render(args) => commands::render::run(args),
         Command::Conformance(args) => commands::conformance::run(args),
     };
     match result {

@@ -323,13 +323,32 @@ impl TaskEnv {
 
     /// Apply `action` for one decision and write the next observation.
     pub fn step(&mut self, action: u32, obs: &mut [f32]) -> Result<StepInfo, EnvError> {
+        self.step_with(action, obs, |_, _| {})
+    }
+
+    /// [`TaskEnv::step`], calling `on_frame(vehicles, time_s)` after every simulation frame
+    /// (for recordings and animations).
+    pub fn step_with(
+        &mut self,
+        action: u32,
+        obs: &mut [f32],
+        mut on_frame: impl FnMut(&[Vehicle], f64),
+    ) -> Result<StepInfo, EnvError> {
         if !self.running {
             return Err(EnvError::NotRunning);
         }
         self.check_buffer(obs)?;
         let meta = MetaAction::from_index(u8::try_from(action).unwrap_or(u8::MAX))
             .ok_or(EnvError::BadAction(action))?;
-        self.world.policy_step(Some(meta));
+        let frames = u64::from(self.cfg.simulation.frames_per_action());
+        let step_start_s = self.world.clock.time_s;
+        let dt = 1.0 / f64::from(self.cfg.simulation.simulation_frequency_hz);
+        self.world.policy_step_with(Some(meta), |vehicles, clock, _| {
+            // clock.time_s jumps by a whole decision at the start of the step; report the
+            // time of each frame instead.
+            let k = (clock.env_steps - 1) % frames + 1;
+            on_frame(vehicles, step_start_s + k as f64 * dt)
+        });
         self.steps += 1;
         let n_central_now = self.count_central();
         // N_car counts while the ego is crossing: until it is on an exit road.

@@ -14,5 +14,6 @@ pub mod env;
 pub mod evaluate;
 pub mod outcome;
 pub mod observation;
+pub mod record;
 pub mod reward;
 pub mod spawn;

@@ -1,0 +1,184 @@
+//! `cppo render`: draw one episode of a driver (a saved policy, the rule-based driver or
+//! random actions) as an animated GIF, a single frame, or a one-row figure of chosen
+//! timesteps like the paper's Fig. 3.
+
+use crate::episode_render::{write_frame, write_gif, write_panels, Decorations};
+use crate::error::CliError;
+use crate::task_config::load_task_config;
+use clap::Args as ClapArgs;
+use cppo_env::config::{Exit, LaneChoice, TaskConfig};
+use cppo_env::driver::{Driver, RandomDriver, RuleDriver};
+use cppo_env::env::TaskEnv;
+use cppo_env::record::{record_episode, EpisodeRecording};
+use cppo_experiments::evaluation::{load_policy, policy_task_config, DriverSpec, PolicyDriver};
+use cppo_render::RenderOptions;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(ClapArgs, Debug)]
+pub struct Args {
+    /// `rule`, `random`, or a policy directory (a checkpoint written by `cppo train`).
+    #[arg(long, value_name = "DIR|rule|random")]
+    pub policy: String,
+    /// Task config (TOML); for a policy, the task it was trained on is used by default.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Exact number of surrounding vehicles.
+    #[arg(long, value_name = "N")]
+    pub vehicles: Option<u32>,
+    /// Episode seed.
+    #[arg(long, default_value_t = 0, value_name = "S")]
+    pub seed: u64,
+    /// Output file: .gif (animation), .png or .svg (the last frame, or the snapshot figure).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Comma-separated policy timesteps for a one-row figure (e.g. 5,25,35,55).
+    #[arg(long, value_delimiter = ',', value_name = "T,...")]
+    pub snapshots: Option<Vec<usize>>,
+    /// Goal exit of the ego (overrides the config).
+    #[arg(long, value_name = "west|north|east")]
+    pub goal: Option<String>,
+    /// Goal lane id on the exit (overrides the config).
+    #[arg(long, value_name = "ID")]
+    pub goal_lane: Option<u8>,
+    /// Start lane id on the south approach (overrides the config).
+    #[arg(long, value_name = "ID")]
+    pub start_lane: Option<u8>,
+    /// Picture size (pixels).
+    #[arg(long, default_value_t = 600)]
+    pub width: u32,
+    #[arg(long, default_value_t = 600)]
+    pub height: u32,
+    /// Draw the ego's trail.
+    #[arg(long)]
+    pub trails: bool,
+    /// Leave out the time / speed / action box.
+    #[arg(long)]
+    pub no_overlay: bool,
+    /// GIF frame delay (ms); 67 ms is real time at 15 Hz.
+    #[arg(long, default_value_t = 67)]
+    pub frame_delay_ms: u32,
+}
+
+/// Apply the command-line overrides of the ego's start and goal.
+fn override_task(mut cfg: TaskConfig, args: &Args) -> Result<TaskConfig, CliError> {
+    if let Some(g) = &args.goal {
+        let exit = match g.as_str() {
+            "west" => Exit::West,
+            "north" => Exit::North,
+            "east" => Exit::East,
+            other => {
+                return Err(CliError::input(format!(
+                    "--goal: expected west, north or east, got {other:?}"
+                )))
+            }
+        };
+        cfg.ego.goal_exits = vec![exit];
+    }
+    if let Some(l) = args.goal_lane {
+        cfg.ego.goal_lane = LaneChoice::Fixed(l);
+    }
+    if let Some(l) = args.start_lane {
+        cfg.ego.start_lane = LaneChoice::Fixed(l);
+    }
+    cfg.validate()
+        .map_err(|e| CliError::input(format!("--goal/--goal-lane/--start-lane: {e}")))?;
+    Ok(cfg)
+}
+
+/// Record one episode of the driver named by `spec`.
+pub fn record(
+    spec: &DriverSpec,
+    cfg: &TaskConfig,
+    vehicles: Option<u32>,
+    seed: u64,
+) -> Result<(TaskEnv, EpisodeRecording), CliError> {
+    let mut env = TaskEnv::new(cfg.clone()).map_err(|e| CliError::input(e.to_string()))?;
+    env.set_vehicle_count(vehicles);
+    let mut driver: Box<dyn Driver> = match spec {
+        DriverSpec::Rule => Box::new(RuleDriver::default()),
+        DriverSpec::Random => Box::new(RandomDriver::new()),
+        DriverSpec::Policy(dir) => {
+            let policy = load_policy(dir, cfg).map_err(|e| CliError::input(e.to_string()))?;
+            Box::new(PolicyDriver::new(policy, dir.display().to_string()))
+        }
+    };
+    let rec = record_episode(&mut env, driver.as_mut(), seed).map_err(|e| CliError::runtime(e.to_string()))?;
+    Ok((env, rec))
+}
+
+/// Write the requested picture of `rec`.
+pub fn write_outputs(
+    out: &Path,
+    env: &TaskEnv,
+    rec: &EpisodeRecording,
+    snapshots: Option<&[usize]>,
+    opts: &RenderOptions,
+    frame_delay_ms: u32,
+    deco: Decorations,
+) -> Result<String, CliError> {
+    let ext = out
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    let network = &env.world().network;
+    match (ext.as_str(), snapshots) {
+        ("png" | "svg", Some(steps)) => {
+            write_panels(out, network, rec, steps, opts, deco)?;
+            Ok(format!("{} panels", steps.len()))
+        }
+        ("gif", None) => {
+            let n = write_gif(out, network, rec, opts, frame_delay_ms, deco)?;
+            Ok(format!("{n} frames"))
+        }
+        ("png" | "svg", None) => {
+            write_frame(out, network, rec, rec.frames.len() - 1, opts, deco)?;
+            Ok("the last frame".into())
+        }
+        ("gif", Some(_)) => Err(CliError::input("--snapshots needs a .png or .svg --out")),
+        _ => Err(CliError::input(format!(
+            "--out {}: expected a .gif, .png or .svg file",
+            out.display()
+        ))),
+    }
+}
+
+pub fn run(args: Args) -> Result<ExitCode, CliError> {
+    let spec = DriverSpec::parse(&args.policy);
+    let base = match (&args.config, &spec) {
+        (Some(path), _) => load_task_config(Some(path))?,
+        (None, DriverSpec::Policy(dir)) => {
+            policy_task_config(dir).map_err(|e| CliError::input(e.to_string()))?
+        }
+        (None, _) => TaskConfig::default(),
+    };
+    let cfg = override_task(base, &args)?;
+    if let Some(steps) = &args.snapshots {
+        if steps.is_empty() || steps.len() > 12 {
+            return Err(CliError::input("--snapshots: expected 1 to 12 timesteps"));
+        }
+    }
+    let opts = RenderOptions {
+        width_px: args.width,
+        height_px: args.height,
+        show_trails: args.trails,
+        show_overlay: !args.no_overlay,
+        ..RenderOptions::default()
+    };
+    opts.validate()
+        .map_err(|e| CliError::input(format!("--width/--height: {e}")))?;
+    let (env, rec) = record(&spec, &cfg, args.vehicles, args.seed)?;
+    let deco = Decorations {
+        trails: args.trails,
+        overlay: !args.no_overlay,
+    };
+    let what = write_outputs(&args.out, &env, &rec, args.snapshots.as_deref(), &opts, args.frame_delay_ms, deco)?;
+    eprintln!(
+        "{}: {what} of a {}-decision episode ({}), seed {}",
+        args.out.display(),
+        rec.actions.len(),
+        rec.outcome,
+        args.seed
+    );
+    Ok(ExitCode::SUCCESS)
+}
