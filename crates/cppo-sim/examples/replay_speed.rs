@@ -11,6 +11,16 @@ use cppo_sim::quirks::Quirks;
 use cppo_sim::vehicle::controller::MetaAction;
 use std::time::Instant;
 
+/// CPU time of this process (s) from /proc/self/stat (Linux), so that the figure does not
+/// depend on what else the machine runs; None elsewhere.
+fn cpu_time_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let after_name = &stat[stat.rfind(')')? + 2..];
+    let fields: Vec<&str> = after_name.split_whitespace().collect();
+    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
 fn main() {
     let seconds: f64 = std::env::args()
         .nth(1)
@@ -45,6 +55,7 @@ fn main() {
         let mut obs = vec![0.0f32; 15 * 7];
         let mut removed = Vec::new();
         let start = Instant::now();
+        let cpu_start = cpu_time_s();
         while start.elapsed().as_secs_f64() < seconds {
             for (initial, actions, obs_config) in &episodes {
                 let mut world = initial.clone();
@@ -71,9 +82,13 @@ fn main() {
                 }
             }
         }
-        let t = start.elapsed().as_secs_f64();
+        let wall = start.elapsed().as_secs_f64();
+        let t = match (cpu_start, cpu_time_s()) {
+            (Some(a), Some(b)) if b > a => b - a,
+            _ => wall,
+        };
         println!(
-            "{}: {:.0} frames/s, {:.0} agent steps/s (15 frames), {:.1} vehicles per frame on average",
+            "{}: {:.0} frames/s, {:.0} agent steps/s (15 frames) per CPU second, {:.1} vehicles per frame on average",
             if with_observation { "frames + observation + clean-up" } else { "world frames only" },
             frames as f64 / t,
             frames as f64 / t / 15.0,
