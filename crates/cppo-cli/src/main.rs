@@ -25,6 +25,8 @@ enum Command {
     Simulate(commands::simulate::Args),
     /// Draw one episode: an animated GIF, a frame, or a figure of chosen timesteps.
     Render(commands::render::Args),
+    /// Throughput figures of the simulator, the environment and rendering.
+    Bench(commands::bench::Args),
     /// Replay recorded highway-env episodes and compare them frame by frame.
     Conformance(commands::conformance::Args),
 }
@@ -41,6 +43,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Simulate(args) => commands::simulate::run(args),
         Command::Render(args) => commands::render::run(args),
+        Command::Bench(args) => commands::bench::run(args),
         Command::Conformance(args) => commands::conformance::run(args),
     };
     match result {
