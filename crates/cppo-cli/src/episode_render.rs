@@ -4,8 +4,8 @@
 use crate::error::CliError;
 use cppo_env::record::{EpisodeRecording, FrameSnapshot};
 use cppo_render::{
-    render_panels, render_panels_svg, timestep_captions, write_atomic, GifEncoder, GifOptions, Overlay,
-    PanelOptions, RenderOptions, Role, Scene, Trail, VehicleSprite,
+    render_panels, render_panels_svg, timestep_captions, write_atomic, GifEncoder, GifOptions,
+    Overlay, PanelOptions, RenderOptions, Role, Scene, Trail, VehicleSprite,
 };
 use cppo_sim::road::network::RoadNetwork;
 use std::path::Path;
@@ -32,7 +32,8 @@ pub fn scene_at<'a>(
         .iter()
         .map(|v| {
             let role = if v.is_ego { Role::Ego } else { Role::Other };
-            let mut s = VehicleSprite::new(v.id, role, v.position, v.heading_rad).with_crashed(v.crashed);
+            let mut s =
+                VehicleSprite::new(v.id, role, v.position, v.heading_rad).with_crashed(v.crashed);
             s.length_m = v.length_m;
             s.width_m = v.width_m;
             s
@@ -79,11 +80,13 @@ pub fn write_gif(
     };
     let mut enc = GifEncoder::new(opts, &gif_opts).map_err(render_err)?;
     for k in 0..rec.frames.len() {
-        enc.push_scene(&scene_at(network, rec, k, deco)).map_err(render_err)?;
+        enc.push_scene(&scene_at(network, rec, k, deco))
+            .map_err(render_err)?;
     }
     let n = enc.frame_count();
     let bytes = enc.finish().map_err(render_err)?;
-    write_atomic(path, &bytes).map_err(|e| CliError::runtime(format!("{}: {e}", path.display())))?;
+    write_atomic(path, &bytes)
+        .map_err(|e| CliError::runtime(format!("{}: {e}", path.display())))?;
     Ok(n)
 }
 
@@ -110,8 +113,13 @@ pub fn write_panels(
     }
     let captions = timestep_captions(steps);
     let panel_opts = PanelOptions::default();
-    let bytes = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("svg")) {
-        render_panels_svg(&scenes, &captions, opts, &panel_opts).map_err(render_err)?.into_bytes()
+    let bytes = if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
+    {
+        render_panels_svg(&scenes, &captions, opts, &panel_opts)
+            .map_err(render_err)?
+            .into_bytes()
     } else {
         render_panels(&scenes, &captions, opts, &panel_opts).map_err(render_err)?
     };
@@ -128,8 +136,13 @@ pub fn write_frame(
     deco: Decorations,
 ) -> Result<(), CliError> {
     let scene = scene_at(network, rec, k, deco);
-    let bytes = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("svg")) {
-        cppo_render::render_svg(&scene, opts).map_err(render_err)?.into_bytes()
+    let bytes = if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
+    {
+        cppo_render::render_svg(&scene, opts)
+            .map_err(render_err)?
+            .into_bytes()
     } else {
         cppo_render::render_png(&scene, opts).map_err(render_err)?
     };

@@ -13,7 +13,11 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
-#[command(name = "cppo", version, about = "Curriculum PPO for self-driving at unsignalized intersections")]
+#[command(
+    name = "cppo",
+    version,
+    about = "Curriculum PPO for self-driving at unsignalized intersections"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

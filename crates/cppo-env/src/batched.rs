@@ -163,7 +163,10 @@ impl BatchedEnv {
     /// Step every env with its action (`actions.len() == num_envs`, each in 0..5).
     pub fn step(&mut self, actions: &[u32]) -> Result<(), EnvError> {
         assert_eq!(actions.len(), self.slots.len(), "one action per env");
-        if let Some(&bad) = actions.iter().find(|&&a| a as usize >= crate::env::NUM_ACTIONS) {
+        if let Some(&bad) = actions
+            .iter()
+            .find(|&&a| a as usize >= crate::env::NUM_ACTIONS)
+        {
             return Err(EnvError::BadAction(bad));
         }
         let dim = self.obs_dim;
@@ -179,7 +182,10 @@ impl BatchedEnv {
             .zip(actions.par_iter())
             .enumerate()
             .try_for_each(
-                |(i, (((((((slot, obs), final_obs), reward), term), trunc), finished), &action))| {
+                |(
+                    i,
+                    (((((((slot, obs), final_obs), reward), term), trunc), finished), &action),
+                )| {
                     let info: StepInfo = slot.env.step(action, obs)?;
                     slot.actions.push(action as u8);
                     slot.episode_return += info.reward;
@@ -255,7 +261,9 @@ impl BatchedEnv {
                     slot.actions.push(a);
                     slot.episode_return += info.reward;
                     if info.outcome.is_some() {
-                        return Err(format!("env {i}: saved actions run past the end of the episode"));
+                        return Err(format!(
+                            "env {i}: saved actions run past the end of the episode"
+                        ));
                     }
                 }
                 Ok(())
@@ -267,7 +275,9 @@ impl BatchedEnv {
 
 fn start_episode(slot: &mut Slot, run_seed: u64, i: usize, obs: &mut [f32]) {
     let seed = episode_seed(run_seed, i as u64, slot.episode);
-    slot.env.reset(seed, obs).expect("buffers are sized by the batch");
+    slot.env
+        .reset(seed, obs)
+        .expect("buffers are sized by the batch");
     slot.episode_return = 0.0;
     slot.actions.clear();
     slot.n_sv = slot.env.world().vehicles.len() as u32 - 1;
@@ -278,7 +288,10 @@ mod tests {
     use super::*;
 
     fn rollout(num_threads: usize, steps: usize) -> (Vec<f32>, Vec<f32>, Vec<EpisodeStats>) {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(num_threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(num_threads)
+            .build()
+            .unwrap();
         pool.install(|| {
             let mut b = BatchedEnv::new(&TaskConfig::default(), 6).unwrap();
             b.reset(42);
@@ -299,7 +312,10 @@ mod tests {
         let a = rollout(1, 150);
         let b = rollout(2, 150);
         assert_eq!(a, b);
-        assert!(!a.2.is_empty(), "episodes finish and auto-reset within 150 steps");
+        assert!(
+            !a.2.is_empty(),
+            "episodes finish and auto-reset within 150 steps"
+        );
     }
 
     #[test]
@@ -325,8 +341,9 @@ mod tests {
 
     #[test]
     fn episode_seeds_differ_across_envs_and_episodes() {
-        let s: std::collections::HashSet<u64> =
-            (0..50).flat_map(|i| (0..50).map(move |k| episode_seed(1, i, k))).collect();
+        let s: std::collections::HashSet<u64> = (0..50)
+            .flat_map(|i| (0..50).map(move |k| episode_seed(1, i, k)))
+            .collect();
         assert_eq!(s.len(), 2500);
     }
 }

@@ -440,8 +440,7 @@ impl TaskConfig {
         let cfg: TaskConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
             path: origin.to_string(),
             message: e.message().to_string()
-                + &e
-                    .span()
+                + &e.span()
                     .map(|s| format!(" (at byte {})", s.start))
                     .unwrap_or_default(),
         })?;
@@ -486,7 +485,9 @@ impl TaskConfig {
         }
         if sim.policy_frequency_hz == 0
             || sim.policy_frequency_hz > sim.simulation_frequency_hz
-            || sim.simulation_frequency_hz % sim.policy_frequency_hz != 0
+            || !sim
+                .simulation_frequency_hz
+                .is_multiple_of(sim.policy_frequency_hz)
         {
             return Err(ConfigError::invalid(
                 "simulation.policy_frequency_hz",
@@ -504,7 +505,12 @@ impl TaskConfig {
 
         let e = &self.ego;
         check_range("ego.start_s_range_m", e.start_s_range_m, 0.0, 95.0)?;
-        check_range("ego.start_speed_range_mps", e.start_speed_range_mps, 0.0, 20.0)?;
+        check_range(
+            "ego.start_speed_range_mps",
+            e.start_speed_range_mps,
+            0.0,
+            20.0,
+        )?;
         if let LaneChoice::Fixed(l) = e.start_lane {
             if l >= n_lanes {
                 return Err(ConfigError::invalid(
@@ -537,7 +543,9 @@ impl TaskConfig {
                 e.max_accel_mps2,
             ));
         }
-        if !(e.max_steering_deg.is_finite() && e.max_steering_deg > 0.0 && e.max_steering_deg < 90.0)
+        if !(e.max_steering_deg.is_finite()
+            && e.max_steering_deg > 0.0
+            && e.max_steering_deg < 90.0)
         {
             return Err(ConfigError::invalid(
                 "ego.max_steering_deg",
@@ -546,7 +554,9 @@ impl TaskConfig {
             ));
         }
         if e.target_speeds_mps.len() < 2
-            || e.target_speeds_mps.iter().any(|v| !v.is_finite() || *v < 0.0 || *v > 40.0)
+            || e.target_speeds_mps
+                .iter()
+                .any(|v| !v.is_finite() || *v < 0.0 || *v > 40.0)
             || e.target_speeds_mps.windows(2).any(|w| w[0] >= w[1])
         {
             return Err(ConfigError::invalid(
@@ -566,7 +576,12 @@ impl TaskConfig {
             ));
         }
         check_range("traffic.speed_range_mps", t.speed_range_mps, 0.5, 20.0)?;
-        check_range("traffic.arrival_offset_range_s", t.arrival_offset_range_s, -60.0, 60.0)?;
+        check_range(
+            "traffic.arrival_offset_range_s",
+            t.arrival_offset_range_s,
+            -60.0,
+            60.0,
+        )?;
         check_positive("traffic.min_spacing_m", t.min_spacing_m)?;
         check_range("traffic.delta_range", t.delta_range, 0.5, 20.0)?;
 
@@ -618,7 +633,11 @@ mod tests {
 
     #[test]
     fn default_round_trips_through_toml() {
-        for c in [TaskConfig::default(), TaskConfig::paper(), TaskConfig::highway_env()] {
+        for c in [
+            TaskConfig::default(),
+            TaskConfig::paper(),
+            TaskConfig::highway_env(),
+        ] {
             let text = c.to_toml_string();
             assert_eq!(TaskConfig::from_toml_str(&text, "<rt>").unwrap(), c);
         }
@@ -640,21 +659,32 @@ mod tests {
     fn unknown_key_is_rejected_with_its_name() {
         let err = TaskConfig::from_toml_str("[ego]\nmax_acel_mps2 = 3\n", "f.toml").unwrap_err();
         let msg = err.to_string();
-        assert!(msg.contains("f.toml") && msg.contains("max_acel_mps2"), "{msg}");
+        assert!(
+            msg.contains("f.toml") && msg.contains("max_acel_mps2"),
+            "{msg}"
+        );
     }
 
     #[test]
     fn bad_values_name_the_field() {
         let cases = [
-            ("[simulation]\npolicy_frequency_hz = 4\n", "simulation.policy_frequency_hz"),
+            (
+                "[simulation]\npolicy_frequency_hz = 4\n",
+                "simulation.policy_frequency_hz",
+            ),
             ("[ego]\nstart_lane = 2\n", "ego.start_lane"),
-            ("[traffic]\nvehicles = { min = 5, max = 2 }\n", "traffic.vehicles"),
+            (
+                "[traffic]\nvehicles = { min = 5, max = 2 }\n",
+                "traffic.vehicles",
+            ),
             ("[reward]\ncollision = -1.0\n", "reward.collision"),
             ("[ego]\nmax_steering_deg = nan\n", "ego.max_steering_deg"),
             ("[ego]\ngoal_exits = []\n", "ego.goal_exits"),
         ];
         for (text, field) in cases {
-            let msg = TaskConfig::from_toml_str(text, "c.toml").unwrap_err().to_string();
+            let msg = TaskConfig::from_toml_str(text, "c.toml")
+                .unwrap_err()
+                .to_string();
             assert!(msg.contains(field), "{text:?} -> {msg}");
         }
     }

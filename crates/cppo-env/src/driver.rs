@@ -126,7 +126,10 @@ fn segment(network: &RoadNetwork, li: LaneIndex) -> Segment {
 }
 
 fn arm_of(name: &str) -> Option<u8> {
-    name.chars().last().and_then(|c| c.to_digit(10)).map(|d| d as u8)
+    name.chars()
+        .last()
+        .and_then(|c| c.to_digit(10))
+        .map(|d| d as u8)
 }
 
 impl RuleDriver {

@@ -28,7 +28,8 @@ use rand_pcg::Pcg64Mcg;
 /// longitudinal actions).
 pub const NUM_ACTIONS: usize = 5;
 /// Names of the actions, by index.
-pub const ACTION_NAMES: [&str; NUM_ACTIONS] = ["LANE_LEFT", "IDLE", "LANE_RIGHT", "FASTER", "SLOWER"];
+pub const ACTION_NAMES: [&str; NUM_ACTIONS] =
+    ["LANE_LEFT", "IDLE", "LANE_RIGHT", "FASTER", "SLOWER"];
 /// Distance along the goal exit lane at which the ego has arrived (m), highway-env's
 /// `exit_distance`.
 pub const SUCCESS_EXIT_DISTANCE_M: f64 = 25.0;
@@ -119,7 +120,8 @@ impl TaskEnv {
             expected: "valid simulation parameters".into(),
             got: e.to_string(),
         })?;
-        let observation = ObservationBuilder::new(&cfg.observation, cfg.scenario.lanes_per_direction);
+        let observation =
+            ObservationBuilder::new(&cfg.observation, cfg.scenario.lanes_per_direction);
         let goal_nodes = (node(&world.network, "il1"), node(&world.network, "o1"));
         Ok(TaskEnv {
             central_half_size_m: box_half_size_m + cfg.reward.central_area_margin_m,
@@ -206,7 +208,12 @@ impl TaskEnv {
         self.check_buffer(obs)?;
         self.seed = seed;
         let mut rng = Pcg64Mcg::seed_from_u64(seed);
-        draw_scenario(&mut rng, &self.cfg, self.vehicles_override, &mut self.scenario);
+        draw_scenario(
+            &mut rng,
+            &self.cfg,
+            self.vehicles_override,
+            &mut self.scenario,
+        );
         self.build_world();
         self.n_car = self.count_central();
         self.steps = 0;
@@ -222,7 +229,11 @@ impl TaskEnv {
         let net = &w.network;
         for (k, spawn) in self.scenario.vehicles.iter().enumerate() {
             let lane_index = net
-                .lane_index(&format!("o{}", spawn.arm), &format!("ir{}", spawn.arm), spawn.lane)
+                .lane_index(
+                    &format!("o{}", spawn.arm),
+                    &format!("ir{}", spawn.arm),
+                    spawn.lane,
+                )
                 .expect("spawn lanes exist");
             let lane = net.lane(lane_index);
             let idm = IdmParams {
@@ -242,8 +253,13 @@ impl TaskEnv {
             plan_route_to(&mut v, net, exit, None);
             w.vehicles.push(v);
         }
-        let ego = self.scenario.ego.expect("draw_scenario always places the ego");
-        let lane_index = net.lane_index("o0", "ir0", ego.lane).expect("south approach lanes exist");
+        let ego = self
+            .scenario
+            .ego
+            .expect("draw_scenario always places the ego");
+        let lane_index = net
+            .lane_index("o0", "ir0", ego.lane)
+            .expect("south approach lanes exist");
         let lane = net.lane(lane_index);
         let params = VehicleParams {
             max_steering_rad: self.cfg.ego.max_steering_deg.to_radians(),
@@ -261,7 +277,10 @@ impl TaskEnv {
             params,
         );
         let arm = ego.goal.exit.arm();
-        self.goal_nodes = (node(net, &format!("il{arm}")), node(net, &format!("o{arm}")));
+        self.goal_nodes = (
+            node(net, &format!("il{arm}")),
+            node(net, &format!("o{arm}")),
+        );
         plan_route_to(&mut v, net, self.goal_nodes.1, Some(ego.goal.lane));
         self.goal = ego.goal;
         // highway-env appends the ego after the traffic; the order matters for collisions.
@@ -279,7 +298,8 @@ impl TaskEnv {
     }
 
     fn is_central(&self, v: &Vehicle) -> bool {
-        v.position.x.abs() <= self.central_half_size_m && v.position.y.abs() <= self.central_half_size_m
+        v.position.x.abs() <= self.central_half_size_m
+            && v.position.y.abs() <= self.central_half_size_m
     }
 
     /// Surrounding vehicles in the central area now.
@@ -298,7 +318,12 @@ impl TaskEnv {
         if (li.from, li.to) != self.goal_nodes {
             return None;
         }
-        let s = self.world.network.lane(li).local_coordinates(ego.position).0;
+        let s = self
+            .world
+            .network
+            .lane(li)
+            .local_coordinates(ego.position)
+            .0;
         Some((s, li.id))
     }
 
@@ -308,7 +333,9 @@ impl TaskEnv {
             return Some(Outcome::Collision);
         }
         if let Some((s, lane)) = self.ego_on_goal_exit() {
-            if s >= SUCCESS_EXIT_DISTANCE_M && (!self.cfg.ego.require_goal_lane || lane == self.goal.lane) {
+            if s >= SUCCESS_EXIT_DISTANCE_M
+                && (!self.cfg.ego.require_goal_lane || lane == self.goal.lane)
+            {
                 return Some(Outcome::Success);
             }
         }
@@ -343,12 +370,13 @@ impl TaskEnv {
         let frames = u64::from(self.cfg.simulation.frames_per_action());
         let step_start_s = self.world.clock.time_s;
         let dt = 1.0 / f64::from(self.cfg.simulation.simulation_frequency_hz);
-        self.world.policy_step_with(Some(meta), |vehicles, clock, _| {
-            // clock.time_s jumps by a whole decision at the start of the step; report the
-            // time of each frame instead.
-            let k = (clock.env_steps - 1) % frames + 1;
-            on_frame(vehicles, step_start_s + k as f64 * dt)
-        });
+        self.world
+            .policy_step_with(Some(meta), |vehicles, clock, _| {
+                // clock.time_s jumps by a whole decision at the start of the step; report the
+                // time of each frame instead.
+                let k = (clock.env_steps - 1) % frames + 1;
+                on_frame(vehicles, step_start_s + k as f64 * dt)
+            });
         self.steps += 1;
         let n_central_now = self.count_central();
         // N_car counts while the ego is crossing: until it is on an exit road.
@@ -424,7 +452,11 @@ impl TaskEnv {
 mod tests {
     use super::*;
 
-    fn run(env: &mut TaskEnv, seed: u64, actions: impl Fn(u32) -> u32) -> (Vec<f32>, Vec<StepInfo>) {
+    fn run(
+        env: &mut TaskEnv,
+        seed: u64,
+        actions: impl Fn(u32) -> u32,
+    ) -> (Vec<f32>, Vec<StepInfo>) {
         let mut obs = vec![0.0; env.obs_dim()];
         env.reset(seed, &mut obs).unwrap();
         let mut trace = obs.clone();
@@ -443,11 +475,11 @@ mod tests {
     #[test]
     fn episode_is_a_pure_function_of_seed_and_actions() {
         let mut env = TaskEnv::new(TaskConfig::default()).unwrap();
-        let a = run(&mut env, 11, |t| (t * 7 % 5) as u32);
-        let b = run(&mut env, 11, |t| (t * 7 % 5) as u32);
+        let a = run(&mut env, 11, |t| t * 7 % 5);
+        let b = run(&mut env, 11, |t| t * 7 % 5);
         assert_eq!(a.0, b.0);
         assert_eq!(a.1, b.1);
-        let c = run(&mut env, 12, |t| (t * 7 % 5) as u32);
+        let c = run(&mut env, 12, |t| t * 7 % 5);
         assert_ne!(a.0, c.0);
     }
 
@@ -460,7 +492,11 @@ mod tests {
         for seed in 0..20 {
             let (_, infos) = run(&mut env, seed, |_| 3);
             let last = infos.last().unwrap();
-            assert_eq!(last.outcome, Some(Outcome::Success), "seed {seed}: FASTER on an empty road reaches the goal exit");
+            assert_eq!(
+                last.outcome,
+                Some(Outcome::Success),
+                "seed {seed}: FASTER on an empty road reaches the goal exit"
+            );
             assert!(infos[..infos.len() - 1].iter().all(|i| i.outcome.is_none()));
             assert!(last.terms.success > 0.0);
         }
@@ -474,7 +510,10 @@ mod tests {
         env.reset(3, &mut obs).unwrap();
         assert_eq!(env.step(5, &mut obs), Err(EnvError::BadAction(5)));
         let mut short = vec![0.0; 3];
-        assert!(matches!(env.step(1, &mut short), Err(EnvError::BadBuffer { .. })));
+        assert!(matches!(
+            env.step(1, &mut short),
+            Err(EnvError::BadBuffer { .. })
+        ));
     }
 
     #[test]

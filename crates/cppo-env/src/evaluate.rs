@@ -16,7 +16,11 @@ use serde::{Deserialize, Serialize};
 pub const EVAL_STREAM: u64 = 0xE7A1_0000_0000_0000;
 
 /// Play one episode from `seed` to its end.
-pub fn run_episode(env: &mut TaskEnv, driver: &mut dyn Driver, seed: u64) -> Result<EpisodeStats, EnvError> {
+pub fn run_episode(
+    env: &mut TaskEnv,
+    driver: &mut dyn Driver,
+    seed: u64,
+) -> Result<EpisodeStats, EnvError> {
     let mut obs = vec![0.0; env.obs_dim()];
     env.reset(seed, &mut obs)?;
     driver.reset(seed);
@@ -68,7 +72,8 @@ impl OutcomeSummary {
             collision: count(Outcome::Collision),
             timeout: count(Outcome::Timeout),
             offroad: count(Outcome::Offroad),
-            mean_time_to_goal_s: (!succ.is_empty()).then(|| succ.iter().sum::<f64>() / succ.len() as f64),
+            mean_time_to_goal_s: (!succ.is_empty())
+                .then(|| succ.iter().sum::<f64>() / succ.len() as f64),
             mean_return: if eps.is_empty() {
                 0.0
             } else {
@@ -105,7 +110,10 @@ pub fn wilson_interval_pct(k: usize, n: usize) -> (f64, f64) {
     let denom = 1.0 + z2 / n_f;
     let centre = (p + z2 / (2.0 * n_f)) / denom;
     let half = Z * (p * (1.0 - p) / n_f + z2 / (4.0 * n_f * n_f)).sqrt() / denom;
-    (100.0 * (centre - half).max(0.0), 100.0 * (centre + half).min(1.0))
+    (
+        100.0 * (centre - half).max(0.0),
+        100.0 * (centre + half).min(1.0),
+    )
 }
 
 /// Play `episodes` episodes on copies of `env` with fresh drivers from `make_driver`, with exactly `n_sv`
@@ -150,19 +158,32 @@ mod tests {
     fn wilson_interval_matches_published_values() {
         // 8 of 10: (49.0 %, 94.3 %); 0 of 200: (0, 1.88 %); 200 of 200: (98.12 %, 100 %).
         let (lo, hi) = wilson_interval_pct(8, 10);
-        assert!((lo - 49.02).abs() < 0.01 && (hi - 94.33).abs() < 0.01, "{lo} {hi}");
+        assert!(
+            (lo - 49.02).abs() < 0.01 && (hi - 94.33).abs() < 0.01,
+            "{lo} {hi}"
+        );
         let (lo, hi) = wilson_interval_pct(0, 200);
         assert!(lo.abs() < 1e-9 && (hi - 1.884).abs() < 0.01, "{lo} {hi}");
         let (lo, hi) = wilson_interval_pct(200, 200);
-        assert!((lo - 98.116).abs() < 0.01 && (hi - 100.0).abs() < 1e-9, "{lo} {hi}");
+        assert!(
+            (lo - 98.116).abs() < 0.01 && (hi - 100.0).abs() < 1e-9,
+            "{lo} {hi}"
+        );
         assert_eq!(wilson_interval_pct(0, 0), (0.0, 0.0));
     }
 
     #[test]
     fn rule_driver_beats_random_driver() {
         let env = TaskEnv::new(TaskConfig::default()).unwrap();
-        let rule = OutcomeSummary::from_episodes(&evaluate(&env, RuleDriver::default, Some(2), 60, 1).unwrap());
-        let random = OutcomeSummary::from_episodes(&evaluate(&env, RandomDriver::new, Some(2), 60, 1).unwrap());
-        assert!(rule.success > random.success, "rule {rule:?} random {random:?}");
+        let rule = OutcomeSummary::from_episodes(
+            &evaluate(&env, RuleDriver::default, Some(2), 60, 1).unwrap(),
+        );
+        let random = OutcomeSummary::from_episodes(
+            &evaluate(&env, RandomDriver::new, Some(2), 60, 1).unwrap(),
+        );
+        assert!(
+            rule.success > random.success,
+            "rule {rule:?} random {random:?}"
+        );
     }
 }

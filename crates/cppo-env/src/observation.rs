@@ -134,7 +134,13 @@ impl ObservationBuilder {
     }
 
     /// Write the observation of `ego` among `others` into `out` (`out.len() == dim()`).
-    pub fn build(&mut self, ego: ObservedVehicle, others: &[ObservedVehicle], goal: Goal, out: &mut [f32]) {
+    pub fn build(
+        &mut self,
+        ego: ObservedVehicle,
+        others: &[ObservedVehicle],
+        goal: Goal,
+        out: &mut [f32],
+    ) {
         debug_assert_eq!(out.len(), self.dim());
         out.fill(0.0);
         let c = &self.cfg;
@@ -151,13 +157,22 @@ impl ObservationBuilder {
         let rows = c.vehicles_count;
         Self::write_row(c, &mut out[0..columns], ego, Vec2::ZERO, Vec2::ZERO);
         let (origin, v_origin) = if c.relative {
-            (ego.position, Vec2::from_heading(ego.heading_rad) * ego.speed_mps)
+            (
+                ego.position,
+                Vec2::from_heading(ego.heading_rad) * ego.speed_mps,
+            )
         } else {
             (Vec2::ZERO, Vec2::ZERO)
         };
         for (row, &(_, k)) in self.order.iter().take(rows.saturating_sub(1)).enumerate() {
             let start = (row + 1) * columns;
-            Self::write_row(c, &mut out[start..start + columns], others[k], origin, v_origin);
+            Self::write_row(
+                c,
+                &mut out[start..start + columns],
+                others[k],
+                origin,
+                v_origin,
+            );
         }
         if c.goal_features {
             let base = rows * columns;
@@ -221,7 +236,15 @@ mod tests {
         assert_eq!(b.dim(), 4 * 7 + 5);
         let ego = veh(2.0, 50.0, -std::f64::consts::FRAC_PI_2, 8.0);
         let others = [veh(2.0, 10.0, 0.0, 5.0), veh(6.0, 45.0, 0.0, 0.0)];
-        b.build(ego, &others, Goal { exit: Exit::North, lane: 1 }, &mut out);
+        b.build(
+            ego,
+            &others,
+            Goal {
+                exit: Exit::North,
+                lane: 1,
+            },
+            &mut out,
+        );
         // Ego row: presence, x, y absolute.
         assert_eq!(&out[0..3], &[1.0, 0.02, 0.5]);
         // Nearest other (dx = 4, dy = -5) comes first, relative.
@@ -247,10 +270,21 @@ mod tests {
         let mut b = ObservationBuilder::new(&cfg, 2);
         let mut out = vec![0.0; b.dim()];
         let ego = veh(0.0, 0.0, 0.0, 30.0);
-        b.build(ego, &[veh(250.0, 0.0, 0.0, 1.0), veh(150.0, 0.0, 0.0, 1.0)], Goal { exit: Exit::West, lane: 0 }, &mut out);
+        b.build(
+            ego,
+            &[veh(250.0, 0.0, 0.0, 1.0), veh(150.0, 0.0, 0.0, 1.0)],
+            Goal {
+                exit: Exit::West,
+                lane: 0,
+            },
+            &mut out,
+        );
         assert_eq!(out[2], 1.0, "vx 30/20 clipped");
         assert_eq!(out[6], 1.0, "x 150/100 clipped");
-        assert!(out[12..18].iter().all(|&v| v == 0.0), "250 m is beyond perception");
+        assert!(
+            out[12..18].iter().all(|&v| v == 0.0),
+            "250 m is beyond perception"
+        );
         assert_eq!(b.spec().matrix_shape, [3, 6]);
     }
 }

@@ -90,7 +90,12 @@ impl EpisodeRecording {
     }
 }
 
-fn snapshot(vehicles: &[Vehicle], time_s: f64, step: usize, action: Option<&'static str>) -> FrameSnapshot {
+fn snapshot(
+    vehicles: &[Vehicle],
+    time_s: f64,
+    step: usize,
+    action: Option<&'static str>,
+) -> FrameSnapshot {
     FrameSnapshot {
         time_s,
         step,
@@ -100,7 +105,11 @@ fn snapshot(vehicles: &[Vehicle], time_s: f64, step: usize, action: Option<&'sta
 }
 
 /// Play one episode from `seed` with `driver`, recording every frame.
-pub fn record_episode(env: &mut TaskEnv, driver: &mut dyn Driver, seed: u64) -> Result<EpisodeRecording, EnvError> {
+pub fn record_episode(
+    env: &mut TaskEnv,
+    driver: &mut dyn Driver,
+    seed: u64,
+) -> Result<EpisodeRecording, EnvError> {
     let mut obs = vec![0.0; env.obs_dim()];
     env.reset(seed, &mut obs)?;
     driver.reset(seed);

@@ -1,8 +1,9 @@
 //! The reward, as named terms weighted by config.
 //!
-//! The paper (section III-C) defines r = r_succ(T, N_car) + r_colli(v, N_car) + r_TO + r_OfR
-//! + r_LC + r_l, plus a density-dependent speed term ("when there are few vehicles on the
-//! road, acceleration is rewarded, and vice versa"), but gives no constants. Ours, with the
+//! The paper (section III-C) defines
+//! r = r_succ(T, N_car) + r_colli(v, N_car) + r_TO + r_OfR + r_LC + r_l,
+//! plus a density-dependent speed term ("when there are few vehicles on the road,
+//! acceleration is rewarded, and vice versa"), but gives no constants. Ours, with the
 //! weights of [`RewardConfig`] (defaults in brackets):
 //!
 //! | term | formula | why |
@@ -140,7 +141,8 @@ fn highway_env_reward(x: &RewardInputs) -> RewardTerms {
     const HIGH_SPEED_REWARD: f64 = 1.0;
     const ARRIVED_REWARD: f64 = 1.0;
     const SPEED_RANGE_MPS: [f64; 2] = [7.0, 9.0];
-    let high_speed = ((x.ego_speed_mps - SPEED_RANGE_MPS[0]) / (SPEED_RANGE_MPS[1] - SPEED_RANGE_MPS[0]))
+    let high_speed = ((x.ego_speed_mps - SPEED_RANGE_MPS[0])
+        / (SPEED_RANGE_MPS[1] - SPEED_RANGE_MPS[0]))
         .clamp(0.0, 1.0);
     let on_road = if x.on_road { 1.0 } else { 0.0 };
     let mut t = RewardTerms::default();

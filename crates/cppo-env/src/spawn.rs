@@ -186,9 +186,14 @@ pub fn draw_scenario(rng: &mut impl Rng, cfg: &TaskConfig, n_sv: Option<u32>, ou
         let offset_s = draw_in(rng, t.arrival_offset_range_s);
         let delta = draw_in(rng, t.delta_range);
         for _try in 0..MAX_PLACEMENT_TRIES {
-            let arms: &[u8] = if t.spawn_behind_ego { &[0, 1, 2, 3] } else { &[1, 2, 3] };
+            let arms: &[u8] = if t.spawn_behind_ego {
+                &[0, 1, 2, 3]
+            } else {
+                &[1, 2, 3]
+            };
             let arm = arms[rng.gen_range(0..arms.len())];
-            let movement = [Movement::Right, Movement::Straight, Movement::Left][rng.gen_range(0..3)];
+            let movement =
+                [Movement::Right, Movement::Straight, Movement::Left][rng.gen_range(0..3)];
             let lane = match movement {
                 Movement::Left => 0,
                 Movement::Right => n_lanes - 1,
@@ -200,7 +205,11 @@ pub fn draw_scenario(rng: &mut impl Rng, cfg: &TaskConfig, n_sv: Option<u32>, ou
             } else {
                 APPROACH_LENGTH_M - speed_mps * (ego_time_to_line_s + offset_s).max(0.5)
             };
-            let limit = if arm == 0 { (ego.s_m - t.min_spacing_m).max(0.0) } else { max_s };
+            let limit = if arm == 0 {
+                (ego.s_m - t.min_spacing_m).max(0.0)
+            } else {
+                max_s
+            };
             if let Some(s_m) = free_spot(out, arm, lane, wanted_s, limit, t.min_spacing_m) {
                 out.vehicles.push(VehicleSpawn {
                     arm,

@@ -57,5 +57,9 @@ fn step_does_not_allocate() {
         }
     }
     assert!(steps > 500, "exercised {steps} steps");
-    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 0, "allocations during {steps} steps");
+    assert_eq!(
+        ALLOCATIONS.load(Ordering::SeqCst),
+        0,
+        "allocations during {steps} steps"
+    );
 }

@@ -18,7 +18,10 @@ fn episode_files() -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(episodes_dir())
         .expect("golden episodes directory")
         .map(|e| e.expect("directory entry").path())
-        .filter(|p| p.extension().is_some_and(|x| x == "json") && p.file_name().is_some_and(|n| n != "index.json"))
+        .filter(|p| {
+            p.extension().is_some_and(|x| x == "json")
+                && p.file_name().is_some_and(|n| n != "index.json")
+        })
         .collect();
     files.sort();
     files
@@ -29,7 +32,8 @@ fn every_recorded_episode_replays_within_tolerance() {
     let files = episode_files();
     assert_eq!(files.len(), 12, "expected the 12 published episodes");
     let index: Value =
-        serde_json::from_str(&std::fs::read_to_string(episodes_dir().join("index.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(episodes_dir().join("index.json")).unwrap())
+            .unwrap();
     let mut failed = Vec::new();
     for path in &files {
         let report = check_episode_file(path).unwrap_or_else(|e| panic!("{e}"));
@@ -41,7 +45,11 @@ fn every_recorded_episode_replays_within_tolerance() {
             .iter()
             .find(|e| e["file"] == name)
             .expect("file listed in index.json");
-        assert_eq!(report.steps as u64, entry["policy_steps"].as_u64().unwrap(), "{name}: steps");
+        assert_eq!(
+            report.steps as u64,
+            entry["policy_steps"].as_u64().unwrap(),
+            "{name}: steps"
+        );
         assert_eq!(report.frames, report.steps * 15, "{name}: frames");
         if !report.passed {
             failed.push(report.file.clone());
@@ -55,14 +63,22 @@ fn every_recorded_episode_replays_within_tolerance() {
 fn needs(switch: &str) -> &'static [&'static str] {
     match switch {
         "regulation_rectangle_plus_angle" => &["intersection_seed1055"],
-        "priority_from_closest_lane" => &["intersection_seed1000", "intersection_seed1012", "two_lane_seed1998"],
+        "priority_from_closest_lane" => &[
+            "intersection_seed1000",
+            "intersection_seed1012",
+            "two_lane_seed1998",
+        ],
         "idm_front_on_closest_lane" => &[
             "intersection_seed1006",
             "intersection_seed1049",
             "intersection_seed1055",
             "two_lane_seed1998",
         ],
-        "idm_desired_gap_unfloored" => &["intersection_seed1008", "intersection_seed1049", "two_lane_seed1998"],
+        "idm_desired_gap_unfloored" => &[
+            "intersection_seed1008",
+            "intersection_seed1049",
+            "two_lane_seed1998",
+        ],
         "route_prediction_jump" => &[
             "intersection_seed1000",
             "intersection_seed1008",
@@ -100,7 +116,10 @@ fn needs(switch: &str) -> &'static [&'static str] {
             "two_lane_seed2000",
             "two_lane_seed2008",
         ],
-        "mobil_uses_own_idm_params" | "collision_precheck_first_speed_only" | "arrival_any_exit" | "uturn_after_exit" => &[],
+        "mobil_uses_own_idm_params"
+        | "collision_precheck_first_speed_only"
+        | "arrival_any_exit"
+        | "uturn_after_exit" => &[],
         other => panic!("switch {other} is missing from the table"),
     }
 }
@@ -127,7 +146,11 @@ fn each_quirk_switch_explains_the_episodes_that_need_it() {
             if !compare(file, &replayed, name, Tolerances::default()).passed {
                 // "intersection_seed1055_timeout.json" -> "intersection_seed1055".
                 let stem = name.trim_end_matches(".json");
-                failing.insert(stem.rsplit_once('_').map_or(stem, |(head, _)| head).to_string());
+                failing.insert(
+                    stem.rsplit_once('_')
+                        .map_or(stem, |(head, _)| head)
+                        .to_string(),
+                );
             }
         }
         let want: BTreeSet<String> = needs(switch).iter().map(|s| s.to_string()).collect();
@@ -141,7 +164,10 @@ fn stock_episode() -> (PathBuf, Value) {
     (path, v)
 }
 
-fn check_text(text: &str, name: &str) -> Result<cppo_sim::conformance::ConformanceReport, EpisodeError> {
+fn check_text(
+    text: &str,
+    name: &str,
+) -> Result<cppo_sim::conformance::ConformanceReport, EpisodeError> {
     let path = Path::new(name);
     let file = parse_episode(text, path)?;
     let replayed = cppo_sim::conformance::replay(&file, path)?;
@@ -159,10 +185,18 @@ fn an_altered_recording_fails_at_the_altered_value() {
     let report = check_text(&v.to_string(), "altered.json").unwrap();
     assert!(!report.passed);
     let d = report.first_divergence.clone().unwrap();
-    assert_eq!((d.step, d.frame, d.vehicle_id, d.field.as_str()), (Some(1), Some(20), Some(id), "x"));
+    assert_eq!(
+        (d.step, d.frame, d.vehicle_id, d.field.as_str()),
+        (Some(1), Some(20), Some(id), "x")
+    );
     assert!(report.max_position_error_m > 1.9e-6, "{report}");
     let line = report.to_string();
-    assert!(line.contains("FAIL") && line.contains("frame 20") && line.contains(&format!("vehicle {id}")), "{line}");
+    assert!(
+        line.contains("FAIL")
+            && line.contains("frame 20")
+            && line.contains(&format!("vehicle {id}")),
+        "{line}"
+    );
 
     // A discrete difference: the crash flag of the last frame.
     let (_, mut v) = stock_episode();
@@ -181,9 +215,15 @@ fn an_altered_recording_fails_at_the_altered_value() {
 
     // A vehicle missing from a frame.
     let (_, mut v) = stock_episode();
-    v["steps"][2]["frames"][0]["vehicles"].as_array_mut().unwrap().remove(1);
+    v["steps"][2]["frames"][0]["vehicles"]
+        .as_array_mut()
+        .unwrap()
+        .remove(1);
     let report = check_text(&v.to_string(), "altered.json").unwrap();
-    assert_eq!(report.first_divergence.unwrap().field, "vehicles (ids in road order)");
+    assert_eq!(
+        report.first_divergence.unwrap().field,
+        "vehicles (ids in road order)"
+    );
 }
 
 fn expect_error(text: &str, field_part: &str) {
@@ -207,7 +247,10 @@ fn bad_files_are_clear_errors() {
     expect_error(&text[..text.len() / 2], "EOF");
     // Not JSON at all, or NaN.
     expect_error("hello", "<root>");
-    expect_error(&text.replacen("\"heading\":", "\"heading\":NaN,\"_h\":", 1), "initial_state");
+    expect_error(
+        &text.replacen("\"heading\":", "\"heading\":NaN,\"_h\":", 1),
+        "initial_state",
+    );
 
     let mutate = |f: &dyn Fn(&mut Value)| {
         let mut v = v.clone();
@@ -217,12 +260,18 @@ fn bad_files_are_clear_errors() {
     // Missing field.
     expect_error(
         &mutate(&|v| {
-            v["initial_state"]["vehicles"][0].as_object_mut().unwrap().remove("speed");
+            v["initial_state"]["vehicles"][0]
+                .as_object_mut()
+                .unwrap()
+                .remove("speed");
         }),
         "initial_state.vehicles[0]",
     );
     // Wrong type.
-    expect_error(&mutate(&|v| v["steps"][0]["reward"] = Value::from("high")), "steps[0].reward");
+    expect_error(
+        &mutate(&|v| v["steps"][0]["reward"] = Value::from("high")),
+        "steps[0].reward",
+    );
     // Unknown lane name.
     expect_error(
         &mutate(&|v| v["initial_state"]["vehicles"][1]["lane_index"][0] = Value::from("nowhere")),
@@ -235,7 +284,9 @@ fn bad_files_are_clear_errors() {
     );
     // Inconsistent: a lane that is not the closest one.
     expect_error(
-        &mutate(&|v| v["initial_state"]["vehicles"][0]["lane_index"] = serde_json::json!(["il1", "o1", 0])),
+        &mutate(&|v| {
+            v["initial_state"]["vehicles"][0]["lane_index"] = serde_json::json!(["il1", "o1", 0])
+        }),
         "initial_state.vehicles[0].lane_index",
     );
     // Inconsistent: vehicle order naming a missing vehicle.
@@ -244,12 +295,21 @@ fn bad_files_are_clear_errors() {
         "initial_state.vehicles",
     );
     // Inconsistent: actions and steps disagree.
-    expect_error(&mutate(&|v| v["actions"].as_array_mut().unwrap().push(Value::from(1))), "actions");
+    expect_error(
+        &mutate(&|v| v["actions"].as_array_mut().unwrap().push(Value::from(1))),
+        "actions",
+    );
     expect_error(&mutate(&|v| v["actions"][0] = Value::from(7)), "actions[0]");
     // Overflowing number.
-    expect_error(&text.replacen("\"speed\":", "\"speed\":1e999,\"_s\":", 1), "initial_state");
+    expect_error(
+        &text.replacen("\"speed\":", "\"speed\":1e999,\"_s\":", 1),
+        "initial_state",
+    );
     // A spawn process the replay cannot reproduce.
-    expect_error(&mutate(&|v| v["config"]["spawn_probability"] = Value::from(0.6)), "config.spawn_probability");
+    expect_error(
+        &mutate(&|v| v["config"]["spawn_probability"] = Value::from(0.6)),
+        "config.spawn_probability",
+    );
     // A missing file.
     let e = check_episode_file(Path::new("/nonexistent/episode.json")).unwrap_err();
     assert!(e.to_string().contains("/nonexistent/episode.json"), "{e}");

@@ -54,8 +54,16 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut rows: Vec<(String, f64, &str)> = Vec::new();
     for n in [0u32, 4, 8] {
         let rate = single_env_rate(&cfg, n, args.decisions);
-        rows.push((format!("env_decisions_per_s_nsv{n}_1thread"), rate, "decisions/s"));
-        rows.push((format!("sim_frames_per_s_nsv{n}_1thread"), rate * frames_per_decision, "frames/s"));
+        rows.push((
+            format!("env_decisions_per_s_nsv{n}_1thread"),
+            rate,
+            "decisions/s",
+        ));
+        rows.push((
+            format!("sim_frames_per_s_nsv{n}_1thread"),
+            rate * frames_per_decision,
+            "frames/s",
+        ));
     }
     let mut batch = BatchedEnv::new(&cfg, args.envs).map_err(|e| CliError::input(e.to_string()))?;
     batch.set_vehicle_count(Some(4));
@@ -64,20 +72,28 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let steps = (args.decisions / args.envs as u64).max(1);
     let start = Instant::now();
     for _ in 0..steps {
-        batch.step(&actions).map_err(|e| CliError::runtime(e.to_string()))?;
+        batch
+            .step(&actions)
+            .map_err(|e| CliError::runtime(e.to_string()))?;
     }
     let rate = (steps * args.envs as u64) as f64 / start.elapsed().as_secs_f64();
     rows.push((
-        format!("batched_decisions_per_s_nsv4_{}envs_{}threads", args.envs, rayon::current_num_threads()),
+        format!(
+            "batched_decisions_per_s_nsv4_{}envs_{}threads",
+            args.envs,
+            rayon::current_num_threads()
+        ),
         rate,
         "decisions/s",
     ));
 
     let mut env = TaskEnv::new(cfg.clone()).expect("default config is valid");
     env.set_vehicle_count(Some(4));
-    let rec = record_episode(&mut env, &mut RuleDriver::default(), 3).map_err(|e| CliError::runtime(e.to_string()))?;
+    let rec = record_episode(&mut env, &mut RuleDriver::default(), 3)
+        .map_err(|e| CliError::runtime(e.to_string()))?;
     let dir = std::env::temp_dir().join(format!("cppo-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| CliError::runtime(format!("{}: {e}", dir.display())))?;
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| CliError::runtime(format!("{}: {e}", dir.display())))?;
     let path = dir.join("episode.gif");
     let start = Instant::now();
     let frames = write_gif(
@@ -86,16 +102,29 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         &rec,
         &RenderOptions::default(),
         67,
-        Decorations { trails: true, overlay: true },
+        Decorations {
+            trails: true,
+            overlay: true,
+        },
     )?;
     let gif_s = start.elapsed().as_secs_f64();
     let _ = std::fs::remove_dir_all(&dir);
-    rows.push((format!("render_episode_gif_600px_{frames}frames"), gif_s * 1000.0, "ms"));
-    rows.push(("render_gif_per_frame".into(), gif_s * 1000.0 / frames as f64, "ms"));
+    rows.push((
+        format!("render_episode_gif_600px_{frames}frames"),
+        gif_s * 1000.0,
+        "ms",
+    ));
+    rows.push((
+        "render_gif_per_frame".into(),
+        gif_s * 1000.0 / frames as f64,
+        "ms",
+    ));
 
     if args.json {
-        let obj: serde_json::Map<String, serde_json::Value> =
-            rows.iter().map(|(k, v, _)| (k.clone(), serde_json::json!(v))).collect();
+        let obj: serde_json::Map<String, serde_json::Value> = rows
+            .iter()
+            .map(|(k, v, _)| (k.clone(), serde_json::json!(v)))
+            .collect();
         println!("{}", serde_json::Value::Object(obj));
     } else {
         println!("| measurement | value | unit |");

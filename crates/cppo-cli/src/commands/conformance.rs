@@ -55,7 +55,10 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
                 all_passed = false;
                 bad_input = true;
                 if args.json {
-                    println!("{}", serde_json::json!({"file": name, "pass": false, "error": e.to_string()}));
+                    println!(
+                        "{}",
+                        serde_json::json!({"file": name, "pass": false, "error": e.to_string()})
+                    );
                 } else {
                     println!("{name} FAIL error: {e}");
                 }

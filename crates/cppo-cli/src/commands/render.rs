@@ -103,7 +103,8 @@ pub fn record(
             Box::new(PolicyDriver::new(policy, dir.display().to_string()))
         }
     };
-    let rec = record_episode(&mut env, driver.as_mut(), seed).map_err(|e| CliError::runtime(e.to_string()))?;
+    let rec = record_episode(&mut env, driver.as_mut(), seed)
+        .map_err(|e| CliError::runtime(e.to_string()))?;
     Ok((env, rec))
 }
 
@@ -172,7 +173,15 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         trails: args.trails,
         overlay: !args.no_overlay,
     };
-    let what = write_outputs(&args.out, &env, &rec, args.snapshots.as_deref(), &opts, args.frame_delay_ms, deco)?;
+    let what = write_outputs(
+        &args.out,
+        &env,
+        &rec,
+        args.snapshots.as_deref(),
+        &opts,
+        args.frame_delay_ms,
+        deco,
+    )?;
     eprintln!(
         "{}: {what} of a {}-decision episode ({}), seed {}",
         args.out.display(),

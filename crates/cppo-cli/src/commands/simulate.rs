@@ -58,8 +58,20 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let env = TaskEnv::new(cfg).map_err(|e| CliError::input(e.to_string()))?;
     let start = Instant::now();
     let eps = match args.driver {
-        DriverKind::Rule => evaluate(&env, RuleDriver::default, args.vehicles, args.episodes, args.seed),
-        DriverKind::Random => evaluate(&env, RandomDriver::new, args.vehicles, args.episodes, args.seed),
+        DriverKind::Rule => evaluate(
+            &env,
+            RuleDriver::default,
+            args.vehicles,
+            args.episodes,
+            args.seed,
+        ),
+        DriverKind::Random => evaluate(
+            &env,
+            RandomDriver::new,
+            args.vehicles,
+            args.episodes,
+            args.seed,
+        ),
     }
     .map_err(|e| CliError::runtime(e.to_string()))?;
     let elapsed = start.elapsed().as_secs_f64();
@@ -78,8 +90,13 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             DriverKind::Rule => "rule",
             DriverKind::Random => "random",
         };
-        let vehicles = args.vehicles.map_or("config".to_string(), |n| n.to_string());
-        println!("driver {driver}, surrounding vehicles {vehicles}, {} episodes, seed {}", s.episodes, args.seed);
+        let vehicles = args
+            .vehicles
+            .map_or("config".to_string(), |n| n.to_string());
+        println!(
+            "driver {driver}, surrounding vehicles {vehicles}, {} episodes, seed {}",
+            s.episodes, args.seed
+        );
         println!("| success % | collision % | time-out % | off-road % |");
         println!("|---:|---:|---:|---:|");
         println!(
@@ -90,7 +107,10 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             s.percent(Outcome::Offroad)
         );
         let steps: u64 = eps.iter().map(|e| e.length as u64).sum();
-        eprintln!("{steps} decisions in {elapsed:.2} s ({:.0} decisions/s)", steps as f64 / elapsed.max(1e-9));
+        eprintln!(
+            "{steps} decisions in {elapsed:.2} s ({:.0} decisions/s)",
+            steps as f64 / elapsed.max(1e-9)
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
