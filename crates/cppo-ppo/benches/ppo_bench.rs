@@ -8,7 +8,7 @@
 //!   return reached 475 and the final evaluation after the last whole update within 100,000 steps (99,840).
 //!
 //! `cargo bench -p cppo-ppo --bench ppo_bench [-- timing|cartpole]` (both by default); add
-//! `--features matrixmultiply` to time the other matrix-product backend.
+//! `--features gemm` to time the other matrix-product backend.
 
 use cppo_ppo::ppo_loss::{log_softmax, policy_loss_and_grad, value_loss_and_grad};
 use cppo_ppo::{
@@ -149,22 +149,24 @@ fn inference_us(rows: usize, iterations: usize) -> f64 {
 }
 
 fn timing() {
-    let backend = if cfg!(feature = "matrixmultiply") {
-        "matrixmultiply"
-    } else {
+    let backend = if cfg!(feature = "gemm") {
         "gemm"
+    } else {
+        "matrixmultiply"
     };
     println!("== network timing (backend {backend}, obs {OBS_DIM}, actor 128 -> {NUM_ACTIONS}, critic 64 -> 1, 1 thread)");
-    for &(batch, iterations) in &[(64usize, 20_000usize), (512, 4_000)] {
-        let best = (0..3)
-            .map(|_| train_step_ms(batch, iterations))
-            .fold(f64::INFINITY, f64::min);
+    // Many short runs and their minimum: on a shared machine the minimum filters out the
+    // runs that were preempted.
+    for &(batch, iterations) in &[(64usize, 500usize), (512, 100)] {
+        let mut runs: Vec<f64> = (0..30).map(|_| train_step_ms(batch, iterations)).collect();
+        runs.sort_by(f64::total_cmp);
         println!(
-            "training step, minibatch {batch:>3}: {best:.4} ms (best of 3 runs of {iterations})"
+            "training step, minibatch {batch:>3}: {:.4} ms min, {:.4} ms median (30 runs of {iterations})",
+            runs[0], runs[15]
         );
     }
-    let best = (0..3)
-        .map(|_| inference_us(8, 50_000))
+    let best = (0..30)
+        .map(|_| inference_us(8, 2_000))
         .fold(f64::INFINITY, f64::min);
     println!("rollout inference (actor + critic), 8 rows: {best:.2} us");
 }

@@ -118,8 +118,9 @@ impl Default for PpoConfig {
 impl PpoConfig {
     /// The CartPole-v1 configuration (see docs/PPO.md, "CartPole"): the paper's networks,
     /// learning rates and 20 epochs, with γ = 0.98, λ = 0.8, 8 envs × 32 steps, one
-    /// 256-sample minibatch, linear learning-rate annealing over 100k steps — the
-    /// rl-baselines3-zoo CartPole recipe, since γ = 0.9 is tuned for the driving task.
+    /// 256-sample minibatch, linear learning-rate annealing over 100k steps (the
+    /// rl-baselines3-zoo CartPole recipe, since γ = 0.9 is tuned for the driving task) and
+    /// ε = 0.1, which kept the final policy at 500 for 12 of 12 seeds in tuning (0.2: 10 of 12).
     pub fn cartpole() -> Self {
         Self {
             num_envs: 8,
@@ -130,6 +131,7 @@ impl PpoConfig {
             gae_lambda: 0.8,
             anneal_lr: true,
             total_env_steps: 100_000,
+            clip: ClipSchedule::Constant { epsilon: 0.1 },
             ..Self::default()
         }
     }

@@ -1,9 +1,10 @@
 //! Single-threaded f32 matrix product, the only linear-algebra kernel the MLP needs.
 //!
 //! Matrices are described by a slice and (row stride, column stride) in elements, so a
-//! transposed operand costs nothing. The backend is `gemm` (default) or `matrixmultiply`
-//! (cargo feature `matrixmultiply`); both run on the calling thread only, so the trainer alone
-//! decides parallelism and results do not depend on any thread pool.
+//! transposed operand costs nothing. The backend is `matrixmultiply` (default; measured as fast
+//! as `gemm` at minibatch 64 and faster at 512, see docs/PPO.md) or `gemm` (cargo feature
+//! `gemm`). Both run on the calling thread only (no `threading` / `rayon` features), so the
+//! trainer alone decides parallelism and results do not depend on any thread pool.
 
 /// A strided read-only view: element (i, j) is `data[i * row_stride + j * col_stride]`.
 #[derive(Clone, Copy, Debug)]
@@ -72,7 +73,7 @@ pub(crate) fn matmul(
     backend::matmul(m, n, k, a, b, &mut c[..m * n], accumulate);
 }
 
-#[cfg(not(feature = "matrixmultiply"))]
+#[cfg(feature = "gemm")]
 mod backend {
     use super::MatRef;
 
@@ -113,7 +114,7 @@ mod backend {
     }
 }
 
-#[cfg(feature = "matrixmultiply")]
+#[cfg(not(feature = "gemm"))]
 mod backend {
     use super::MatRef;
 
@@ -127,7 +128,8 @@ mod backend {
         accumulate: bool,
     ) {
         let beta = if accumulate { 1.0 } else { 0.0 };
-        // SAFETY: as for the gemm backend; bounds were checked by the caller.
+        // SAFETY: the caller checked that every addressed element of a, b and c lies inside its
+        // slice; c is borrowed mutably so it cannot alias a or b.
         unsafe {
             matrixmultiply::sgemm(
                 m,
