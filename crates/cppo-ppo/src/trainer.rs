@@ -755,6 +755,7 @@ pub(crate) fn explained_variance(predicted: &[f32], target: &[f32]) -> f64 {
 mod tests {
     use super::*;
     use crate::cartpole::CartPoleVecEnv;
+    use crate::vec_env::{EnvDescription, StepBuffers};
 
     #[test]
     fn sampling_follows_the_cdf() {
@@ -878,5 +879,104 @@ mod tests {
             a.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
             b.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
         );
+    }
+
+    /// One-step episodes: the outcome code (episode info 0) is the action taken.
+    struct OutcomeEnv;
+
+    impl VecEnv for OutcomeEnv {
+        fn description(&self) -> EnvDescription {
+            EnvDescription {
+                name: "outcome".into(),
+                obs_shape: vec![1],
+                action_names: vec!["a".into(), "b".into()],
+                episode_info: vec!["outcome".into(), "n_car".into()],
+                outcome: Some(crate::vec_env::OutcomeField {
+                    info_index: 0,
+                    names: vec!["success".into(), "collision".into()],
+                }),
+                extra: serde_json::Value::Null,
+            }
+        }
+        fn num_envs(&self) -> usize {
+            4
+        }
+        fn obs_dim(&self) -> usize {
+            1
+        }
+        fn num_actions(&self) -> usize {
+            2
+        }
+        fn episode_info_dim(&self) -> usize {
+            2
+        }
+        fn reset(&mut self, _seed: u64, obs: &mut [f32]) -> Result<(), crate::EnvError> {
+            obs.fill(1.0);
+            Ok(())
+        }
+        fn step(&mut self, actions: &[u32], out: &mut StepBuffers) -> Result<(), crate::EnvError> {
+            out.clear_episodes();
+            for (i, &a) in actions.iter().enumerate() {
+                out.rewards[i] = a as f32;
+                out.terminated[i] = true;
+                out.truncated[i] = false;
+                out.obs[i] = 1.0;
+                out.final_obs[i] = 1.0;
+                let stats = crate::vec_env::EpisodeStats {
+                    env_index: i,
+                    episode_return: a as f64,
+                    length: 1,
+                };
+                out.push_episode(stats, &[a as f64, 3.0]);
+            }
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn outcome_rates_and_episode_info_follow_the_env() {
+        let mut t = Trainer::new(small_config(), 1, 2).unwrap();
+        let r = t.collect_and_update(&mut OutcomeEnv, 0.2).unwrap();
+        assert_eq!(r.episodes.len(), 64);
+        assert_eq!(r.metrics.episodes_finished, 64);
+        let collisions = r.episodes.iter().filter(|e| e.info[0] == 1.0).count() as f64 / 64.0;
+        assert_eq!(r.metrics.outcome_rates, vec![1.0 - collisions, collisions]);
+        assert_eq!(r.metrics.episode_return_mean, collisions);
+        assert!(r.episodes.iter().all(|e| e.info[1] == 3.0 && e.length == 1));
+        // The policy learns that action 1 pays.
+        for _ in 0..30 {
+            t.collect_and_update(&mut OutcomeEnv, 0.2).unwrap();
+        }
+        let r = t.collect_and_update(&mut OutcomeEnv, 0.2).unwrap();
+        assert!(
+            r.metrics.outcome_rates[1] > 0.9,
+            "{:?}",
+            r.metrics.outcome_rates
+        );
+    }
+
+    #[test]
+    fn stages_reset_the_env_and_the_stage_counters_and_keep_the_networks() {
+        let mut t = Trainer::new(small_config(), 4, 2).unwrap();
+        let mut env = CartPoleVecEnv::new(4);
+        t.collect_and_update(&mut env, 0.2).unwrap();
+        t.set_clip_schedule(ClipSchedule::paper_stage_decaying(64))
+            .unwrap();
+        assert_eq!(t.config().clip.epsilon(&t.clip_context()), 0.25);
+        let actor = t.network().params(ParamGroup::Actor).to_vec();
+        t.begin_stage(2);
+        assert_eq!(t.network().params(ParamGroup::Actor), &actor[..]);
+        assert_eq!(t.clip_context().step_in_stage, 0);
+        assert_eq!(t.config().clip.epsilon(&t.clip_context()), 0.2);
+        let mut other = CartPoleVecEnv::new(4);
+        let r = t.collect_and_update(&mut other, 0.2).unwrap();
+        assert_eq!((r.metrics.stage, t.clip_context().step_in_stage), (2, 64));
+        assert_eq!(t.config().clip.epsilon(&t.clip_context()), 0.15);
+        let critic = t.network().params(ParamGroup::Critic).to_vec();
+        t.reset_critic();
+        assert_ne!(t.network().params(ParamGroup::Critic), &critic[..]);
+        assert_eq!(t.optimizers().1.step, 0);
+        t.reset_optimizers();
+        assert_eq!(t.optimizers().0.step, 0);
     }
 }
