@@ -1,0 +1,548 @@
+//! The typed configuration of one training run: the task, the PPO hyper-parameters, the
+//! curriculum (a list of stages), validation during training and checkpointing.
+//!
+//! TOML layout (every key optional except the stages; see `configs/cppo.toml`):
+//!
+//! ```toml
+//! method = "cppo"          # label used for output folders and reports
+//! seed = 0                 # run seed (overrides ppo.seed)
+//! task_file = "task.toml"  # optional, relative to this file; [task] keys override it
+//! checkpoint_every_updates = 25
+//!
+//! [task]                   # cppo_env::config::TaskConfig
+//! [ppo]                    # cppo_ppo::PpoConfig (its `clip` is replaced by the stages' clip)
+//! [curriculum]
+//! carry_value_network = true
+//! carry_optimizer = true
+//! [[curriculum.stages]]
+//! name = "no traffic"
+//! vehicles = 0             # N_sv: a count or { min, max }
+//! episodes = 2000          # budget: `episodes` or `steps` (exactly one)
+//! promotion = { success_rate = 0.95, window_episodes = 200 }   # optional early end
+//! clip = 0.25              # or [{ epsilon = 0.2 }, { after_episodes = 1000, epsilon = 0.15 }]
+//! [validation]
+//! every_updates = 10
+//! episodes = 50
+//! vehicles = [0, 2, 4, 6]
+//! seed = 7
+//! ```
+
+use crate::error::ExperimentError;
+use cppo_env::config::{CountRange, TaskConfig, MAX_SURROUNDING_VEHICLES};
+use cppo_ppo::PpoConfig;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Ends a stage early once the success rate over its last `window_episodes` finished
+/// episodes reaches `success_rate` (checked after every update).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PromotionRule {
+    /// Success rate in (0, 1] that promotes to the next stage.
+    pub success_rate: f64,
+    /// Number of most recent episodes of the stage the rate is taken over (≥ 1).
+    pub window_episodes: usize,
+    /// Episodes the stage runs at least before it can be promoted. Default 0.
+    #[serde(default)]
+    pub min_episodes: u64,
+}
+
+/// One step of a stage's clipping schedule: from `after_episodes` finished episodes (or
+/// `after_steps` environment steps) into the stage on, ε is `epsilon`. Neither = from the start.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClipStep {
+    /// Episodes into the stage at which this ε starts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub after_episodes: Option<u64>,
+    /// Environment steps into the stage at which this ε starts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub after_steps: Option<u64>,
+    /// Clipping parameter ε in (0, 1).
+    pub epsilon: f32,
+}
+
+/// A stage's clipping parameter: constant, or stepping down within the stage (the paper's
+/// stage 3 keeps 0.2 for its first episodes, then 0.15).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum StageClip {
+    /// ε for the whole stage.
+    Constant(f32),
+    /// ε by progress in the stage; the last step whose start has been reached applies.
+    Steps(Vec<ClipStep>),
+}
+
+impl StageClip {
+    /// ε for an update that starts `episodes` finished episodes and `steps` environment steps
+    /// into the stage.
+    pub fn epsilon(&self, episodes: u64, steps: u64) -> f32 {
+        match self {
+            StageClip::Constant(e) => *e,
+            StageClip::Steps(list) => list
+                .iter()
+                .rev()
+                .find(|s| {
+                    s.after_episodes.is_none_or(|e| episodes >= e)
+                        && s.after_steps.is_none_or(|t| steps >= t)
+                })
+                .or(list.first())
+                .map_or(0.2, |s| s.epsilon),
+        }
+    }
+
+    /// The first ε of the stage.
+    pub fn initial(&self) -> f32 {
+        self.epsilon(0, 0)
+    }
+}
+
+/// One curriculum stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StageConfig {
+    /// Label in reports and logs.
+    #[serde(default)]
+    pub name: String,
+    /// Surrounding vehicles per episode (replaces `task.traffic.vehicles` in this stage).
+    pub vehicles: CountRange,
+    /// Budget in finished episodes: the stage ends after the update during which it is
+    /// reached.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub episodes: Option<u64>,
+    /// Budget in environment steps (all copies), checked after every update.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steps: Option<u64>,
+    /// Optional early end; the budget above is then the maximum.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub promotion: Option<PromotionRule>,
+    /// The clipping parameter in this stage.
+    pub clip: StageClip,
+}
+
+impl StageConfig {
+    /// The task of this stage: `task` with this stage's traffic.
+    pub fn task(&self, task: &TaskConfig) -> TaskConfig {
+        let mut t = task.clone();
+        t.traffic.vehicles = self.vehicles;
+        t
+    }
+}
+
+/// The curriculum: stages run in order, each starting from the previous stage's policy.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CurriculumConfig {
+    /// Keep the value network at a switch (otherwise it is re-initialised). Default true.
+    #[serde(default = "default_true")]
+    pub carry_value_network: bool,
+    /// Keep both Adam states at a switch (otherwise their moments are reset). Default true.
+    #[serde(default = "default_true")]
+    pub carry_optimizer: bool,
+    /// The stages, at least one.
+    pub stages: Vec<StageConfig>,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+/// Greedy evaluation of the current policy during training, on evaluation seeds (for the
+/// success-versus-wall-clock comparison; its time is not counted as training time).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ValidationConfig {
+    /// Evaluate after every this many updates (and at every stage end); 0 = never.
+    /// Default 10.
+    pub every_updates: u64,
+    /// Episodes per vehicle count. Default 50.
+    pub episodes: usize,
+    /// Vehicle counts evaluated; the reported success rate is their mean. Default [0, 2, 4, 6].
+    pub vehicles: Vec<u32>,
+    /// Evaluation seed (episode k uses `episode_seed(seed, EVAL_STREAM, k)`). Default 7,
+    /// distinct from the final evaluation's default seed 0.
+    pub seed: u64,
+}
+
+impl Default for ValidationConfig {
+    fn default() -> Self {
+        ValidationConfig {
+            every_updates: 10,
+            episodes: 50,
+            vehicles: vec![0, 2, 4, 6],
+            seed: 7,
+        }
+    }
+}
+
+/// One training run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// Label of the method (`cppo`, `ppo_eps0.15`, ...). Default "custom".
+    #[serde(default = "default_method")]
+    pub method: String,
+    /// Run seed: network initialisation, action sampling, minibatches, training episodes.
+    /// Overrides `ppo.seed`. Default 0.
+    #[serde(default)]
+    pub seed: u64,
+    /// Save a resumable checkpoint every this many updates (and at every stage end); 0 =
+    /// only at stage ends. Default 25.
+    #[serde(default = "default_checkpoint_every")]
+    pub checkpoint_every_updates: u64,
+    /// The task (traffic is replaced per stage).
+    #[serde(default)]
+    pub task: TaskConfig,
+    /// PPO hyper-parameters.
+    #[serde(default)]
+    pub ppo: PpoConfig,
+    /// The stages.
+    pub curriculum: CurriculumConfig,
+    /// Evaluation during training.
+    #[serde(default)]
+    pub validation: ValidationConfig,
+}
+
+fn default_method() -> String {
+    "custom".into()
+}
+
+fn default_checkpoint_every() -> u64 {
+    25
+}
+
+/// Deep-merges `over` into `base` (tables merge key by key; other values replace).
+fn merge_tables(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge_tables(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+fn bad(field: &str, expected: impl std::fmt::Display) -> String {
+    format!("field `{field}`: expected {expected}")
+}
+
+impl ExperimentConfig {
+    /// Parses TOML `text`; `origin` names the source in errors and `base_dir` resolves
+    /// `task_file`. The result is validated.
+    pub fn from_toml_str(
+        text: &str,
+        origin: &str,
+        base_dir: Option<&Path>,
+    ) -> Result<ExperimentConfig, ExperimentError> {
+        let mut root: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| ExperimentError::config(origin, e.message().trim()))?;
+        if root
+            .get("ppo")
+            .and_then(|p| p.as_table())
+            .is_some_and(|p| p.contains_key("clip"))
+        {
+            return Err(ExperimentError::config(
+                origin,
+                "field `ppo.clip`: not used here; give each stage its `clip` in [[curriculum.stages]]",
+            ));
+        }
+        if let Some(file) = root.remove("task_file") {
+            let file = file.as_str().ok_or_else(|| {
+                ExperimentError::config(origin, bad("task_file", "a file name (string)"))
+            })?;
+            let path = base_dir.unwrap_or(Path::new(".")).join(file);
+            let task_text = std::fs::read_to_string(&path).map_err(|e| {
+                ExperimentError::config(
+                    origin,
+                    format!("field `task_file`: cannot read {}: {e}", path.display()),
+                )
+            })?;
+            let task_origin = path.display().to_string();
+            // Parse and validate on its own first, so errors name the task file.
+            TaskConfig::from_toml_str(&task_text, &task_origin)
+                .map_err(|e| ExperimentError::config(&task_origin, e.to_string()))?;
+            let mut task: toml::Table = task_text.parse().map_err(|e: toml::de::Error| {
+                ExperimentError::config(&task_origin, e.message().trim())
+            })?;
+            if let Some(toml::Value::Table(inline)) = root.remove("task") {
+                merge_tables(&mut task, inline);
+            }
+            root.insert("task".into(), toml::Value::Table(task));
+        }
+        let cfg: ExperimentConfig = toml::Value::Table(root)
+            .try_into()
+            .map_err(|e: toml::de::Error| ExperimentError::config(origin, e.message().trim()))?;
+        cfg.validated(origin)
+    }
+
+    /// Reads and validates a config file.
+    pub fn from_toml_file(path: &Path) -> Result<ExperimentConfig, ExperimentError> {
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ExperimentError::config(&origin, format!("cannot read: {e}")))?;
+        Self::from_toml_str(&text, &origin, path.parent())
+    }
+
+    /// The resolved config as TOML (saved beside every run).
+    pub fn to_toml_string(&self) -> String {
+        let mut v = toml::Value::try_from(self).expect("an ExperimentConfig always serializes");
+        // The stages carry the clipping schedule; `ppo.clip` would only confuse readers.
+        if let Some(ppo) = v.get_mut("ppo").and_then(|p| p.as_table_mut()) {
+            ppo.remove("clip");
+        }
+        toml::to_string_pretty(&v).expect("a TOML value always serializes")
+    }
+
+    /// `self` with `ppo.seed` set from `seed`, after [`ExperimentConfig::validate`].
+    pub fn validated(mut self, origin: &str) -> Result<ExperimentConfig, ExperimentError> {
+        self.ppo.seed = self.seed;
+        self.validate()
+            .map_err(|message| ExperimentError::config(origin, message))?;
+        Ok(self)
+    }
+
+    /// The PPO config the trainer runs with.
+    pub fn trainer_config(&self) -> PpoConfig {
+        let mut p = self.ppo.clone();
+        p.seed = self.seed;
+        p.clip = cppo_ppo::ClipSchedule::Constant {
+            epsilon: self.curriculum.stages[0].clip.initial(),
+        };
+        p
+    }
+
+    /// Total budget of all stages in episodes, when every stage is budgeted in episodes.
+    pub fn total_episodes(&self) -> Option<u64> {
+        self.curriculum.stages.iter().map(|s| s.episodes).sum()
+    }
+
+    /// Checks every field; the message names the first bad one.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.method.is_empty()
+            || !self
+                .method
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c))
+        {
+            return Err(bad(
+                "method",
+                format!(
+                    "a non-empty name of letters, digits, '.', '_', '-', got {:?}",
+                    self.method
+                ),
+            ));
+        }
+        self.task.validate().map_err(|e| format!("task: {e}"))?;
+        let mut ppo = self.ppo.clone();
+        ppo.clip = cppo_ppo::ClipSchedule::default();
+        ppo.validate().map_err(|e| format!("ppo: {e}"))?;
+        let stages = &self.curriculum.stages;
+        if stages.is_empty() {
+            return Err(bad(
+                "curriculum.stages",
+                "at least one [[curriculum.stages]]",
+            ));
+        }
+        for (i, s) in stages.iter().enumerate() {
+            let f = |name: &str| format!("curriculum.stages[{i}].{name}");
+            let (lo, hi) = s.vehicles.bounds();
+            if lo > hi || hi > MAX_SURROUNDING_VEHICLES {
+                return Err(bad(
+                    &f("vehicles"),
+                    format!("a count or {{ min, max }} with min <= max <= {MAX_SURROUNDING_VEHICLES}, got {:?}", s.vehicles),
+                ));
+            }
+            match (s.episodes, s.steps) {
+                (Some(0), _) | (_, Some(0)) => {
+                    return Err(bad(&f("episodes"), "a budget of at least 1"));
+                }
+                (Some(_), Some(_)) => {
+                    return Err(bad(
+                        &f("episodes"),
+                        "either `episodes` or `steps`, not both",
+                    ));
+                }
+                (None, None) => {
+                    return Err(bad(
+                        &f("episodes"),
+                        "a budget: `episodes = N` or `steps = N`",
+                    ));
+                }
+                _ => {}
+            }
+            if let Some(p) = &s.promotion {
+                if !(p.success_rate.is_finite() && p.success_rate > 0.0 && p.success_rate <= 1.0) {
+                    return Err(bad(
+                        &f("promotion.success_rate"),
+                        format!("a rate in (0, 1], got {}", p.success_rate),
+                    ));
+                }
+                if p.window_episodes == 0 {
+                    return Err(bad(&f("promotion.window_episodes"), "at least 1, got 0"));
+                }
+            }
+            let check_eps = |field: String, e: f32| {
+                if e.is_finite() && e > 0.0 && e < 1.0 {
+                    Ok(())
+                } else {
+                    Err(bad(&field, format!("a clipping ε in (0, 1), got {e}")))
+                }
+            };
+            match &s.clip {
+                StageClip::Constant(e) => check_eps(f("clip"), *e)?,
+                StageClip::Steps(list) => {
+                    if list.is_empty() {
+                        return Err(bad(
+                            &f("clip"),
+                            "ε or a non-empty list of { epsilon, after_episodes | after_steps }",
+                        ));
+                    }
+                    for (k, step) in list.iter().enumerate() {
+                        check_eps(f(&format!("clip[{k}].epsilon")), step.epsilon)?;
+                        if step.after_episodes.is_some() && step.after_steps.is_some() {
+                            return Err(bad(
+                                &f(&format!("clip[{k}]")),
+                                "`after_episodes` or `after_steps`, not both",
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        let v = &self.validation;
+        if v.every_updates > 0 {
+            if v.episodes == 0 {
+                return Err(bad("validation.episodes", "at least 1, got 0"));
+            }
+            if v.vehicles.is_empty() {
+                return Err(bad(
+                    "validation.vehicles",
+                    "a non-empty list of vehicle counts",
+                ));
+            }
+            if let Some(n) = v.vehicles.iter().find(|&&n| n > MAX_SURROUNDING_VEHICLES) {
+                return Err(bad(
+                    "validation.vehicles",
+                    format!("counts <= {MAX_SURROUNDING_VEHICLES}, got {n}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = "[[curriculum.stages]]\nvehicles = 0\nepisodes = 10\nclip = 0.2\n";
+
+    #[test]
+    fn minimal_config_takes_defaults() {
+        let c = ExperimentConfig::from_toml_str(MINIMAL, "m.toml", None).unwrap();
+        assert_eq!(c.method, "custom");
+        assert_eq!(c.task, TaskConfig::default());
+        assert_eq!(c.curriculum.stages[0].clip, StageClip::Constant(0.2));
+        assert!(c.curriculum.carry_value_network && c.curriculum.carry_optimizer);
+    }
+
+    #[test]
+    fn round_trips_through_toml() {
+        let text = format!(
+            "{MINIMAL}[[curriculum.stages]]\nvehicles = {{ min = 1, max = 3 }}\nsteps = 5000\n\
+             promotion = {{ success_rate = 0.9, window_episodes = 20 }}\n\
+             clip = [{{ epsilon = 0.2 }}, {{ after_episodes = 30, epsilon = 0.15 }}]\n"
+        );
+        let c = ExperimentConfig::from_toml_str(&text, "t.toml", None).unwrap();
+        let back = ExperimentConfig::from_toml_str(&c.to_toml_string(), "rt", None).unwrap();
+        assert_eq!(back, c);
+    }
+
+    #[test]
+    fn clip_steps_follow_progress() {
+        let clip = StageClip::Steps(vec![
+            ClipStep {
+                after_episodes: None,
+                after_steps: None,
+                epsilon: 0.2,
+            },
+            ClipStep {
+                after_episodes: Some(100),
+                after_steps: None,
+                epsilon: 0.15,
+            },
+        ]);
+        assert_eq!(clip.epsilon(0, 0), 0.2);
+        assert_eq!(clip.epsilon(99, 10_000), 0.2);
+        assert_eq!(clip.epsilon(100, 0), 0.15);
+        assert_eq!(clip.initial(), 0.2);
+    }
+
+    #[test]
+    fn bad_fields_are_named() {
+        let cases = [
+            ("method = \"a b\"\n", "method"),
+            (
+                "[ppo]\nclip = { kind = \"constant\", epsilon = 0.1 }\n",
+                "ppo.clip",
+            ),
+            ("[ppo]\nminibatch_size = 7\n", "minibatch_size"),
+            ("[task.traffic]\nvehicles = 99\n", "traffic.vehicles"),
+            ("[validation]\nvehicles = []\n", "validation.vehicles"),
+            ("bogus = 1\n", "bogus"),
+        ];
+        for (extra, field) in cases {
+            let msg = ExperimentConfig::from_toml_str(&format!("{extra}{MINIMAL}"), "c.toml", None)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                msg.contains("c.toml") && msg.contains(field),
+                "{extra:?} -> {msg}"
+            );
+        }
+        let stage_cases = [
+            ("vehicles = 0\nclip = 0.2\n", "stages[0].episodes"),
+            ("vehicles = 0\nepisodes = 3\nsteps = 4\nclip = 0.2\n", "stages[0].episodes"),
+            ("vehicles = 0\nepisodes = 3\nclip = 1.5\n", "stages[0].clip"),
+            ("vehicles = { min = 4, max = 2 }\nepisodes = 3\nclip = 0.2\n", "stages[0].vehicles"),
+            (
+                "vehicles = 0\nepisodes = 3\nclip = 0.2\npromotion = { success_rate = 0.0, window_episodes = 3 }\n",
+                "stages[0].promotion.success_rate",
+            ),
+        ];
+        for (stage, field) in stage_cases {
+            let msg = ExperimentConfig::from_toml_str(
+                &format!("[[curriculum.stages]]\n{stage}"),
+                "s.toml",
+                None,
+            )
+            .unwrap_err()
+            .to_string();
+            assert!(msg.contains(field), "{stage:?} -> {msg}");
+        }
+    }
+
+    #[test]
+    fn task_file_is_merged_under_inline_task_keys() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("task.toml"),
+            "[simulation]\nduration_s = 30.0\n[reward]\nsuccess = 2.0\n",
+        )
+        .unwrap();
+        let text = format!("task_file = \"task.toml\"\n[task.reward]\nsuccess = 3.0\n{MINIMAL}");
+        let c = ExperimentConfig::from_toml_str(&text, "e.toml", Some(dir.path())).unwrap();
+        assert_eq!(c.task.simulation.duration_s, 30.0);
+        assert_eq!(c.task.reward.success, 3.0);
+        let bad = ExperimentConfig::from_toml_str(
+            &format!("task_file = \"missing.toml\"\n{MINIMAL}"),
+            "e.toml",
+            Some(dir.path()),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(bad.contains("e.toml") && bad.contains("task_file"), "{bad}");
+    }
+}

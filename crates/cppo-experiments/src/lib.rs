@@ -1,0 +1,35 @@
+//! # cppo-experiments
+//!
+//! The paper's experiments on top of the task (`cppo-env`) and the trainer (`cppo-ppo`):
+//!
+//! * [`task_vec_env`]: the task as the trainer's batched environment;
+//! * [`experiment_config`] and [`method`]: typed run configs, the CPPO curriculum and the
+//!   PPO₁ / PPO₂ baselines;
+//! * [`training_run`]: the curriculum loop (Algorithm 1) with metrics CSVs, per-stage
+//!   policies π1, π2, π3, validation, checkpoints and bit-identical resume;
+//! * [`evaluation`]: outcome rates with Wilson intervals per N_sv, as Markdown, CSV, JSON;
+//! * [`reproduce`]: trains every method for K seeds, evaluates them and the rule-based
+//!   driver, and writes the report, figures and `results.json`.
+//!
+//! Data flow: [`ExperimentConfig`] → [`training_run::train`] → run directory (CSVs, `pi*/`)
+//! → [`evaluation::evaluate_driver`] → [`reproduce`] → `report.md`, `results.json`, figures.
+
+pub mod error;
+pub mod evaluation;
+pub mod experiment_config;
+pub mod figures;
+pub mod method;
+pub mod paper;
+pub mod report;
+pub mod reproduce;
+pub mod results;
+pub mod task_vec_env;
+pub mod training_run;
+
+pub use error::ExperimentError;
+pub use evaluation::{evaluate_driver, DriverSpec, EvalReport, EvalRow, PolicyDriver};
+pub use experiment_config::{ExperimentConfig, StageClip, StageConfig};
+pub use method::Method;
+pub use reproduce::{reproduce, ReproduceConfig, ReproduceOptions, ReproduceOutcome};
+pub use task_vec_env::TaskVecEnv;
+pub use training_run::{resume, train, NoObserver, RunObserver, RunOptions, RunSummary};

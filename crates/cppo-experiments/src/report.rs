@@ -1,0 +1,399 @@
+//! `report.md`: the paper's Tables II and III with our numbers beside theirs, the full
+//! evaluation, time to reach a success rate, the figures, the curriculum and the files.
+
+use crate::error::ExperimentError;
+use crate::evaluation::EvalReport;
+use crate::experiment_config::{ExperimentConfig, StageClip};
+use crate::method::Method;
+use crate::paper::{format_hms, paper_rates, paper_train_seconds};
+use crate::reproduce::{time_to_success, MethodOutcome, ReproduceOutcome};
+use cppo_env::config::CountRange;
+use std::fmt::Write as _;
+
+/// File name of the demo GIF the report links when present.
+pub const DEMO_GIF: &str = "demo.gif";
+/// File name of the demo panels the report links when present.
+pub const DEMO_PANELS: &str = "demo_panels.png";
+
+fn vehicles(c: CountRange) -> String {
+    match c {
+        CountRange::Fixed(n) => n.to_string(),
+        CountRange::Range { min, max } => format!("{min}–{max}"),
+    }
+}
+
+fn clip(c: &StageClip) -> String {
+    match c {
+        StageClip::Constant(e) => format!("{e}"),
+        StageClip::Steps(steps) => steps
+            .iter()
+            .map(|s| match (s.after_episodes, s.after_steps) {
+                (Some(e), _) if e > 0 => format!("{} from episode {e} of the stage", s.epsilon),
+                (_, Some(t)) if t > 0 => format!("{} from step {t} of the stage", s.epsilon),
+                _ => format!("{}", s.epsilon),
+            })
+            .collect::<Vec<_>>()
+            .join(", then "),
+    }
+}
+
+fn row_of(rep: &[crate::evaluation::EvalRow], n: u32) -> Option<&crate::evaluation::EvalRow> {
+    rep.iter().find(|r| r.n_sv == n)
+}
+
+fn seconds_range(m: &MethodOutcome) -> String {
+    let t: Vec<f64> = m.runs.iter().map(|r| r.summary.train_seconds).collect();
+    if t.len() <= 1 {
+        return String::new();
+    }
+    let lo = t.iter().cloned().fold(f64::INFINITY, f64::min);
+    let hi = t.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    format!(" ({lo:.0}–{hi:.0})")
+}
+
+fn settings(s: &mut String, cfg: &ExperimentConfig) {
+    let p = &cfg.ppo;
+    let t = &cfg.task;
+    let _ = writeln!(
+        s,
+        "PPO: {} envs × {} steps per update (batch {}), minibatch {}, {} epochs, γ = {}, GAE λ = {}, \
+         actor / critic learning rates {} / {}, entropy coefficient {}, gradient-norm clip {:?}, \
+         actor {:?} / critic {:?} hidden units ({:?}).",
+        p.num_envs,
+        p.rollout_steps,
+        p.batch_size(),
+        p.minibatch_size,
+        p.epochs,
+        p.gamma,
+        p.gae_lambda,
+        p.actor_lr,
+        p.critic_lr,
+        p.entropy_coef,
+        p.max_grad_norm,
+        p.actor_hidden,
+        p.critic_hidden,
+        p.activation
+    );
+    let r = &t.reward;
+    let _ = writeln!(
+        s,
+        "\nTask: decisions at {} Hz (simulation {} Hz), time-out {} s, goal lane required: {}. \
+         Reward: success {} + {}·N_car − {}·T (≥ {}), collision −({} + {}·v + {}·N_car), \
+         time-out −{}, off-road −{}, lane change −{}, survival {}, speed {}·ρ·v/{} with \
+         ρ = 1 − n/{}.",
+        t.simulation.policy_frequency_hz,
+        t.simulation.simulation_frequency_hz,
+        t.simulation.duration_s,
+        t.ego.require_goal_lane,
+        r.success,
+        r.success_per_car,
+        r.success_per_s,
+        r.success_min,
+        r.collision,
+        r.collision_per_mps,
+        r.collision_per_car,
+        r.timeout,
+        r.offroad,
+        r.lane_change,
+        r.survival,
+        r.speed,
+        r.speed_ref_mps,
+        r.dense_traffic_vehicles
+    );
+}
+
+/// The report text.
+pub fn report_markdown(o: &ReproduceOutcome) -> Result<String, ExperimentError> {
+    let mut s = String::new();
+    let k = o.config.seeds;
+    let _ = writeln!(
+        s,
+        "# Curriculum PPO with stage-decaying clipping: reproduction report\n"
+    );
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    let _ = writeln!(
+        s,
+        "Written by `cppo reproduce{}` (settings in `reproduce.toml`) on a machine with {cores} \
+         CPU threads; {} seed(s) per method; the whole run took {} (h:mm:ss).{}\n",
+        if o.quick { " --quick" } else { "" },
+        k,
+        format_hms(o.wall_seconds),
+        if o.quick {
+            " **Quick mode: tiny training budgets for CI; these numbers say nothing about the method.**"
+        } else {
+            ""
+        }
+    );
+    let ev = &o.config.eval;
+    let _ = writeln!(
+        s,
+        "Evaluation: {} episodes per vehicle count N_sv ∈ {:?}, greedy actions, evaluation seed {} \
+         (episode seeds disjoint from every training seed). Rates are percentages and sum to 100 per row.\n",
+        ev.episodes, ev.vehicles, ev.seed
+    );
+
+    // Headline.
+    if let Some(cppo) = o.methods.iter().find(|m| m.method == Method::Cppo) {
+        let _ = writeln!(s, "## Headline\n");
+        let _ = writeln!(s, "| N_sv | CPPO success % (ours) | paper | our target |");
+        let _ = writeln!(s, "|---:|---:|---:|---:|");
+        for (n, target) in [(0, "99.5"), (2, "97"), (4, "93"), (6, "88")] {
+            if let Some(r) = row_of(&cppo.pooled, n) {
+                let paper =
+                    paper_rates(Method::Cppo, n).map_or("–".to_string(), |p| format!("{}", p[0]));
+                let _ = writeln!(s, "| {n} | {:.1} | {paper} | ≥ {target} |", r.success);
+            }
+        }
+        let _ = writeln!(s);
+    }
+
+    let _ = writeln!(s, "## Table II: training time\n");
+    let _ = writeln!(
+        s,
+        "Training wall-clock time (rollouts, updates, logging, checkpoints; validation excluded){}.\n",
+        if k > 1 { ", mean over seeds (min–max)" } else { "" }
+    );
+    let _ = writeln!(
+        s,
+        "| method | ours (h:mm:ss) | ours (s) | episodes | env steps | paper (h:mm:ss) |"
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
+    for m in &o.methods {
+        let first = &m.runs[0].summary;
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.1}{} | {} | {} | {} |",
+            m.method.paper_label(),
+            format_hms(m.mean_train_seconds()),
+            m.mean_train_seconds(),
+            seconds_range(m),
+            first.episodes,
+            first.env_steps,
+            format_hms(paper_train_seconds(m.method))
+        );
+    }
+    if let (Some(c), true) = (
+        o.methods.iter().find(|m| m.method == Method::Cppo),
+        o.methods.len() > 1,
+    ) {
+        let _ = writeln!(s);
+        for m in o.methods.iter().filter(|m| m.method != Method::Cppo) {
+            let ours = 100.0 * (1.0 - c.mean_train_seconds() / m.mean_train_seconds().max(1e-9));
+            let paper =
+                100.0 * (1.0 - paper_train_seconds(Method::Cppo) / paper_train_seconds(m.method));
+            let _ = writeln!(
+                s,
+                "- CPPO vs {}: {:.1} % less training time (paper: {:.1} %).",
+                m.method.paper_label(),
+                ours,
+                paper
+            );
+        }
+    }
+    let _ = writeln!(s);
+
+    let _ = writeln!(
+        s,
+        "## Table III: outcome rates at N_sv = 0, 2, 4 (ours / paper, %)\n"
+    );
+    let _ = write!(s, "| method |");
+    for n in [0, 2, 4] {
+        let _ = write!(s, " N_sv={n} succ. | coll. | time-out |");
+    }
+    let _ = writeln!(s, "\n|---|{}", "---:|".repeat(9));
+    let cell = |ours: Option<f64>, paper: Option<f64>| {
+        format!(
+            "{} / {}",
+            ours.map_or("–".to_string(), |v| format!("{v:.1}")),
+            paper.map_or("–".to_string(), |v| format!("{v}"))
+        )
+    };
+    for m in &o.methods {
+        let _ = write!(s, "| {} |", m.method.paper_label());
+        for n in [0, 2, 4] {
+            let r = row_of(&m.pooled, n);
+            let p = paper_rates(m.method, n);
+            let _ = write!(
+                s,
+                " {} | {} | {} |",
+                cell(r.map(|r| r.success), p.map(|p| p[0])),
+                cell(r.map(|r| r.collision), p.map(|p| p[1])),
+                cell(r.map(|r| r.timeout), p.map(|p| p[2]))
+            );
+        }
+        let _ = writeln!(s);
+    }
+    let _ = write!(s, "| rule-based driver |");
+    for n in [0, 2, 4] {
+        let r = row_of(&o.rule.rows, n);
+        let _ = write!(
+            s,
+            " {} | {} | {} |",
+            cell(r.map(|r| r.success), None),
+            cell(r.map(|r| r.collision), None),
+            cell(r.map(|r| r.timeout), None)
+        );
+    }
+    let _ = writeln!(s, "\n\nOff-road rates are in the full tables below.\n");
+
+    let _ = writeln!(s, "## Time to reach a validation success rate\n");
+    let v = &o
+        .methods
+        .first()
+        .map(|m| m.config.validation.clone())
+        .unwrap_or_default();
+    let _ = writeln!(
+        s,
+        "Greedy validation every {} updates on {} episodes at each N_sv ∈ {:?} (validation seed {}); \
+         the success rate is the mean over those counts. Cells: training seconds (episodes) when it \
+         was first reached{}; – = never.\n",
+        v.every_updates,
+        v.episodes,
+        v.vehicles,
+        v.seed,
+        if k > 1 { ", mean over the seeds that reached it" } else { "" }
+    );
+    let _ = write!(s, "| method |");
+    for t in &o.config.time_to_success_pct {
+        let _ = write!(s, " {t} % |");
+    }
+    let _ = writeln!(
+        s,
+        "\n|---|{}",
+        "---:|".repeat(o.config.time_to_success_pct.len())
+    );
+    for m in &o.methods {
+        let _ = write!(s, "| {} |", m.method.paper_label());
+        for &t in &o.config.time_to_success_pct {
+            let mut hits = Vec::new();
+            for r in &m.runs {
+                if let Some(h) = time_to_success(&r.dir, t)? {
+                    hits.push(h);
+                }
+            }
+            if hits.is_empty() {
+                let _ = write!(s, " – |");
+            } else {
+                let n = hits.len() as f64;
+                let secs = hits.iter().map(|h| h.0).sum::<f64>() / n;
+                let eps = hits.iter().map(|h| h.1 as f64).sum::<f64>() / n;
+                let reached = if k > 1 {
+                    format!(", {}/{k} seeds", hits.len())
+                } else {
+                    String::new()
+                };
+                let _ = write!(s, " {secs:.1} s ({eps:.0}{reached}) |");
+            }
+        }
+        let _ = writeln!(s);
+    }
+    let _ = writeln!(s);
+
+    let _ = writeln!(s, "## Full evaluation (95 % Wilson intervals)\n");
+    for m in &o.methods {
+        let rep = EvalReport {
+            driver: m.method.name().into(),
+            seed: ev.seed,
+            rows: m.pooled.clone(),
+        };
+        let _ = writeln!(s, "### {}\n\n{}", m.method.paper_label(), rep.to_markdown());
+    }
+    let _ = writeln!(s, "### rule-based driver\n\n{}", o.rule.to_markdown());
+
+    let _ = writeln!(s, "## Figures\n");
+    let _ = writeln!(
+        s,
+        "![Episode reward during training](reward_curves.png)\n\n`reward_curves.png` / `.svg` (data in \
+         `reward_curves.csv`): episode reward vs episode, Savitzky–Golay window {} and order {}{}; dashed \
+         lines mark CPPO's stage switches.\n",
+        o.config.plot.savgol_window,
+        o.config.plot.savgol_order,
+        if k > 1 { ", mean over seeds with min–max bands" } else { "" }
+    );
+    let _ = writeln!(
+        s,
+        "![Success rate vs N_sv](success_rate.png)\n\n`success_rate.png` / `.svg`: success rate vs N_sv \
+         with 95 % Wilson interval bars.\n"
+    );
+    let gif = o.out.join(DEMO_GIF).exists();
+    let panels = o.out.join(DEMO_PANELS).exists();
+    if gif || panels {
+        let _ = writeln!(s, "## Demonstration\n");
+        if gif {
+            let _ = writeln!(s, "![CPPO driving](demo.gif)\n");
+        }
+        if panels {
+            let _ = writeln!(s, "![Four snapshots of a CPPO episode](demo_panels.png)\n");
+        }
+    }
+
+    let _ = writeln!(s, "## Curriculum and settings\n");
+    for m in &o.methods {
+        let run = &m.runs[0];
+        let _ = writeln!(s, "### {}\n", m.method.paper_label());
+        let _ = writeln!(
+            s,
+            "| stage | N_sv | budget | ε | episodes | training s at end | policy |"
+        );
+        let _ = writeln!(s, "|---|---:|---:|---|---:|---:|---|");
+        for (i, st) in m.config.curriculum.stages.iter().enumerate() {
+            let done = run.summary.stages.get(i);
+            let budget = match (st.episodes, st.steps) {
+                (Some(e), _) => format!("{e} episodes"),
+                (_, Some(t)) => format!("{t} steps"),
+                _ => String::new(),
+            } + &st.promotion.as_ref().map_or(String::new(), |p| {
+                format!(
+                    ", or {} % over {} episodes",
+                    100.0 * p.success_rate,
+                    p.window_episodes
+                )
+            });
+            let _ = writeln!(
+                s,
+                "| {} {} | {} | {} | {} | {} | {} | `{}/{}` |",
+                i + 1,
+                st.name,
+                vehicles(st.vehicles),
+                budget,
+                clip(&st.clip),
+                done.map_or("–".into(), |d| format!(
+                    "{}–{}",
+                    d.start_episode + 1,
+                    d.end_episode
+                )),
+                done.map_or("–".into(), |d| format!("{:.1}", d.wall_train_s)),
+                run.dir.strip_prefix(&o.out).unwrap_or(&run.dir).display(),
+                done.map_or(String::new(), |d| d.policy.clone())
+            );
+        }
+        let _ = writeln!(s);
+    }
+    if let Some(m) = o.methods.first() {
+        settings(&mut s, &m.config);
+        let _ = writeln!(
+            s,
+            "\nCarry-over at a switch: value network {}, optimizer state {}.\n",
+            m.config.curriculum.carry_value_network, m.config.curriculum.carry_optimizer
+        );
+    }
+
+    let _ = writeln!(s, "## Files\n");
+    let _ = writeln!(
+        s,
+        "- `results.json`: every method's training seconds, policy directory and evaluation rows.\n\
+         - `eval.csv`, `eval.md`: the pooled evaluation; `<method>/seed<k>/eval.*` per run; `rule/eval.*`.\n\
+         - `<method>/seed<k>/`: `experiment.toml`, `task.toml` (resolved configs), `episodes.csv` \
+         (per episode, with stage), `updates.csv` (per PPO update), `validation.csv`, `pi1/`, `pi2/`, … \
+         (each stage's policy, usable with `cppo eval --policy`), `checkpoint/` (resumable), `summary.json`.\n\
+         - Columns named `wall_*` depend on the machine; all others are reproducible from the seed."
+    );
+    Ok(s)
+}
+
+/// Writes `report.md` into the reproduction's directory.
+pub fn write_report(o: &ReproduceOutcome) -> Result<(), ExperimentError> {
+    let path = o.out.join("report.md");
+    let text = report_markdown(o)?;
+    std::fs::write(&path, text).map_err(ExperimentError::io(&path))
+}

@@ -1,0 +1,159 @@
+//! `results.json`: every figure of a reproduction, keyed by method.
+//!
+//! ```json
+//! {
+//!   "cppo":        { "train_seconds": 201.5, "policy": "/abs/out/cppo/seed0/pi3",
+//!                    "eval": [ { "n_sv": 0, "episodes": 200, "success": 100.0,
+//!                                "collision": 0.0, "timeout": 0.0, "offroad": 0.0 }, ... ] },
+//!   "ppo_eps0.15": { ... }, "ppo_eps0.25": { ... },
+//!   "rule":        { "train_seconds": 0.0, "policy": "rule", "eval": [ ... ] }
+//! }
+//! ```
+//!
+//! Rates are percentages of `episodes` and sum to 100 per row. With K seeds,
+//! `train_seconds` is the mean over seeds, `eval` pools the K evaluations (episodes = K·E) and
+//! `policy` is the first seed's final policy (every seed's is under `<method>/seed<k>/`).
+
+use crate::evaluation::{EvalReport, EvalRow};
+use cppo_env::evaluate::OutcomeSummary;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// One row of a method's evaluation in `results.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResultRow {
+    /// Surrounding vehicles N_sv.
+    pub n_sv: u32,
+    /// Episodes played.
+    pub episodes: usize,
+    /// Success rate (%).
+    pub success: f64,
+    /// Collision rate (%).
+    pub collision: f64,
+    /// Time-out rate (%).
+    pub timeout: f64,
+    /// Off-road rate (%).
+    pub offroad: f64,
+}
+
+impl From<&EvalRow> for ResultRow {
+    fn from(r: &EvalRow) -> Self {
+        ResultRow {
+            n_sv: r.n_sv,
+            episodes: r.episodes,
+            success: r.success,
+            collision: r.collision,
+            timeout: r.timeout,
+            offroad: r.offroad,
+        }
+    }
+}
+
+/// One method's entry in `results.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MethodResult {
+    /// Training wall-clock seconds (mean over seeds; 0 for the rule-based driver).
+    pub train_seconds: f64,
+    /// The saved policy's directory (usable with `cppo eval --policy`), or `rule`.
+    pub policy: String,
+    /// Evaluation rows, one per N_sv.
+    pub eval: Vec<ResultRow>,
+}
+
+/// The whole file: method name → result.
+pub type Results = BTreeMap<String, MethodResult>;
+
+/// Pools evaluations of the same vehicle counts (e.g. of K seeds) into one row per count.
+pub fn pool_reports(reports: &[EvalReport]) -> Vec<EvalRow> {
+    let Some(first) = reports.first() else {
+        return Vec::new();
+    };
+    first
+        .rows
+        .iter()
+        .enumerate()
+        .map(|(i, row)| {
+            let rows: Vec<&EvalRow> = reports.iter().filter_map(|r| r.rows.get(i)).collect();
+            let mut s = OutcomeSummary {
+                episodes: 0,
+                success: 0,
+                collision: 0,
+                timeout: 0,
+                offroad: 0,
+                mean_time_to_goal_s: None,
+                mean_return: 0.0,
+            };
+            let mut time_sum = 0.0;
+            for r in &rows {
+                let [succ, coll, to, off] = r.counts();
+                s.episodes += r.episodes;
+                s.success += succ;
+                s.collision += coll;
+                s.timeout += to;
+                s.offroad += off;
+                time_sum += r.mean_time_to_goal_s.unwrap_or(0.0) * succ as f64;
+                s.mean_return += r.mean_return * r.episodes as f64;
+            }
+            if s.success > 0 {
+                s.mean_time_to_goal_s = Some(time_sum / s.success as f64);
+            }
+            if s.episodes > 0 {
+                s.mean_return /= s.episodes as f64;
+            }
+            EvalRow::from_summary(row.n_sv, &s)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn report(success: usize, collision: usize) -> EvalReport {
+        let s = OutcomeSummary {
+            episodes: 10,
+            success,
+            collision,
+            timeout: 10 - success - collision,
+            offroad: 0,
+            mean_time_to_goal_s: Some(success as f64),
+            mean_return: 1.0,
+        };
+        EvalReport {
+            driver: "x".into(),
+            seed: 0,
+            rows: vec![EvalRow::from_summary(2, &s)],
+        }
+    }
+
+    #[test]
+    fn pooled_rows_add_counts() {
+        let rows = pool_reports(&[report(8, 2), report(6, 1)]);
+        assert_eq!(rows.len(), 1);
+        assert_eq!(rows[0].episodes, 20);
+        assert_eq!(rows[0].counts(), [14, 3, 3, 0]);
+        // (8·8 + 6·6) / 14
+        assert!((rows[0].mean_time_to_goal_s.unwrap() - 100.0 / 14.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rows_serialise_with_exactly_the_schema_keys() {
+        let row = ResultRow::from(&report(8, 2).rows[0]);
+        let v = serde_json::to_value(&row).unwrap();
+        let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+        keys.sort();
+        assert_eq!(
+            keys,
+            [
+                "collision",
+                "episodes",
+                "n_sv",
+                "offroad",
+                "success",
+                "timeout"
+            ]
+        );
+    }
+}
