@@ -238,7 +238,8 @@ pub struct TrafficConfig {
     /// ego would at its start speed, drawn uniformly from this range (s). Default [−3, 3]:
     /// the vehicles actually meet the ego in the box.
     pub arrival_offset_range_s: [f64; 2],
-    /// Minimum distance between two vehicles spawned on the same lane (m). Default 15.
+    /// Minimum distance between two vehicles spawned on the same lane (m), at least
+    /// [`MIN_SPAWN_SPACING_M`]. Default 15.
     pub min_spacing_m: f64,
     /// Range of the IDM velocity exponent δ (highway-env's randomize_behavior). Default [3.5, 4.5].
     pub delta_range: [f64; 2],
@@ -402,6 +403,10 @@ fn check_positive(field: &str, v: f64) -> Result<(), ConfigError> {
     }
     Ok(())
 }
+
+/// Smallest `traffic.min_spacing_m` (m): the spawn search walks the 100 m approach in steps
+/// of the spacing, and closer than a fifth of a vehicle length is a collision anyway.
+pub const MIN_SPAWN_SPACING_M: f64 = 1.0;
 
 /// Largest number of surrounding vehicles a scenario supports (three arms × lanes, several
 /// vehicles per lane).
@@ -582,7 +587,13 @@ impl TaskConfig {
             -60.0,
             60.0,
         )?;
-        check_positive("traffic.min_spacing_m", t.min_spacing_m)?;
+        if !(t.min_spacing_m.is_finite() && t.min_spacing_m >= MIN_SPAWN_SPACING_M) {
+            return Err(ConfigError::invalid(
+                "traffic.min_spacing_m",
+                &format!("a finite number >= {MIN_SPAWN_SPACING_M}"),
+                t.min_spacing_m,
+            ));
+        }
         check_range("traffic.delta_range", t.delta_range, 0.5, 20.0)?;
 
         let o = &self.observation;

@@ -17,7 +17,7 @@
 
 use crate::adam::Adam;
 use crate::config::{ConfigError, PpoConfig};
-use crate::network::{MlpActorCritic, ParamGroup, PolicyValueNet, TensorSpec};
+use crate::network::{layer_sizes, MlpActorCritic, ParamGroup, PolicyValueNet, TensorSpec};
 use crate::trainer::{Counters, Trainer};
 use crate::vec_env::{EnvDescription, VecEnv};
 use rand_pcg::Pcg64;
@@ -40,6 +40,11 @@ pub const META_FILE: &str = "checkpoint.json";
 pub const FORMAT_NAME: &str = "cppo-ppo-checkpoint";
 /// Current `version` of `checkpoint.json`.
 pub const FORMAT_VERSION: u32 = 1;
+/// Largest observation length or action count a checkpoint may declare.
+pub const MAX_CHECKPOINT_DIM: usize = 1 << 20;
+/// Largest counter (updates, steps, episodes, Adam steps) a checkpoint may hold: 2^53,
+/// far beyond any run, so that continuing never overflows.
+pub const MAX_CHECKPOINT_COUNTER: u64 = 1 << 53;
 
 /// A checkpoint could not be written, read, or does not fit.
 #[derive(Debug, thiserror::Error)]
@@ -381,7 +386,72 @@ pub fn read_meta(dir: &Path) -> Result<CheckpointMeta, CheckpointError> {
             path: path.clone(),
             source,
         })?;
+    let corrupt = |field: &str, expected: String| CheckpointError::Corrupt {
+        path: path.clone(),
+        reason: format!("field `{field}`: expected {expected}"),
+    };
+    for (field, v) in [("obs_dim", meta.obs_dim), ("num_actions", meta.num_actions)] {
+        if v == 0 || v > MAX_CHECKPOINT_DIM {
+            return Err(corrupt(field, format!("1..={MAX_CHECKPOINT_DIM}, got {v}")));
+        }
+    }
+    let c = &meta.counters;
+    for (field, v) in [
+        ("counters.updates", c.updates),
+        ("counters.global_step", c.global_step),
+        ("counters.episodes", c.episodes),
+        ("counters.step_in_stage", c.step_in_stage),
+        ("actor_adam_step", meta.actor_adam_step),
+        ("critic_adam_step", meta.critic_adam_step),
+    ] {
+        if v > MAX_CHECKPOINT_COUNTER {
+            return Err(corrupt(field, format!("at most 2^53, got {v}")));
+        }
+    }
     Ok(meta)
+}
+
+/// Parameters of an MLP with these layer sizes; `None` on overflow.
+fn mlp_param_count(sizes: &[usize]) -> Option<usize> {
+    sizes.windows(2).try_fold(0usize, |acc, w| {
+        acc.checked_add(w[0].checked_mul(w[1])?.checked_add(w[1])?)
+    })
+}
+
+/// Checks, before the networks are allocated, that the networks `meta` describes (the
+/// actor, and the critic with `with_critic`) fit in the `model_bytes` bytes of the
+/// (digest-checked) model file: a corrupt `checkpoint.json` must not ask for terabytes.
+pub(crate) fn check_networks_fit_model_file(
+    dir: &Path,
+    meta: &CheckpointMeta,
+    model_bytes: usize,
+    with_critic: bool,
+) -> Result<(), CheckpointError> {
+    let c = &meta.config;
+    let actor = mlp_param_count(&layer_sizes(
+        meta.obs_dim,
+        &c.actor_hidden,
+        meta.num_actions,
+    ));
+    let critic = if with_critic {
+        mlp_param_count(&layer_sizes(meta.obs_dim, &c.critic_hidden, 1))
+    } else {
+        Some(0)
+    };
+    let bytes = actor
+        .zip(critic)
+        .and_then(|(a, c)| a.checked_add(c))
+        .and_then(|n| n.checked_mul(4));
+    match bytes {
+        Some(n) if n <= model_bytes => Ok(()),
+        _ => Err(CheckpointError::Corrupt {
+            path: dir.join(META_FILE),
+            reason: format!(
+                "fields `obs_dim`, `num_actions`, `config.actor_hidden`, `config.critic_hidden`: \
+                 describe networks larger than {MODEL_FILE} ({model_bytes} bytes)"
+            ),
+        }),
+    }
 }
 
 /// Reads file `name` of the checkpoint and checks it against its digest in `meta`.
@@ -513,6 +583,8 @@ pub fn check_env_fits<E: VecEnv + ?Sized>(
 /// Loads the full trainer state saved by [`Trainer::save_checkpoint`] from `dir`.
 pub fn load_trainer(dir: &Path) -> Result<LoadedTrainer, CheckpointError> {
     let meta = read_meta(dir)?;
+    let model = read_checked(dir, &meta, MODEL_FILE)?;
+    check_networks_fit_model_file(dir, &meta, model.len(), true)?;
     let meta_path = dir.join(META_FILE);
     let mut trainer =
         Trainer::new(meta.config.clone(), meta.obs_dim, meta.num_actions).map_err(|e| {
@@ -523,7 +595,6 @@ pub fn load_trainer(dir: &Path) -> Result<LoadedTrainer, CheckpointError> {
         })?;
 
     let model_path = dir.join(MODEL_FILE);
-    let model = read_checked(dir, &meta, MODEL_FILE)?;
     load_model_into(&mut trainer.net, &model, &model_path)?;
 
     let state_path = dir.join(TRAINER_STATE_FILE);

@@ -6,6 +6,12 @@ use crate::adam::AdamParams;
 use crate::clip_schedule::ClipSchedule;
 use serde::{Deserialize, Serialize};
 
+/// Largest batch `num_envs × rollout_steps` (samples per update); far above any real run,
+/// it keeps buffer sizes from overflowing on a corrupt or mistyped config.
+pub const MAX_BATCH_SIZE: usize = 1 << 24;
+/// Largest hidden-layer width (the paper's layers have 64 and 128 units).
+pub const MAX_LAYER_WIDTH: usize = 1 << 16;
+
 /// A configuration value outside its allowed range.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("PPO config field `{field}`: expected {expected}")]
@@ -136,9 +142,10 @@ impl PpoConfig {
         }
     }
 
-    /// Samples per update: `num_envs × rollout_steps`.
+    /// Samples per update: `num_envs × rollout_steps` (saturating; [`PpoConfig::validate`]
+    /// bounds it by [`MAX_BATCH_SIZE`]).
     pub fn batch_size(&self) -> usize {
-        self.num_envs * self.rollout_steps
+        self.num_envs.saturating_mul(self.rollout_steps)
     }
 
     /// Minibatches per epoch.
@@ -178,6 +185,15 @@ impl PpoConfig {
         positive("num_envs", self.num_envs)?;
         positive("rollout_steps", self.rollout_steps)?;
         positive("minibatch_size", self.minibatch_size)?;
+        if self.batch_size() > MAX_BATCH_SIZE {
+            return Err(ConfigError::new(
+                "rollout_steps",
+                format!(
+                    "num_envs × rollout_steps at most {MAX_BATCH_SIZE}, got {} × {}",
+                    self.num_envs, self.rollout_steps
+                ),
+            ));
+        }
         if self.batch_size() % self.minibatch_size != 0 {
             return Err(ConfigError::new(
                 "minibatch_size",
@@ -217,10 +233,10 @@ impl PpoConfig {
             ("actor_hidden", &self.actor_hidden),
             ("critic_hidden", &self.critic_hidden),
         ] {
-            if let Some(i) = hidden.iter().position(|&h| h == 0) {
+            if let Some(i) = hidden.iter().position(|&h| h == 0 || h > MAX_LAYER_WIDTH) {
                 return Err(ConfigError::new(
                     format!("{name}[{i}]"),
-                    "a positive width, got 0",
+                    format!("a width in 1..={MAX_LAYER_WIDTH}, got {}", hidden[i]),
                 ));
             }
         }

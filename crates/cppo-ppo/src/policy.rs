@@ -37,6 +37,7 @@ impl Policy {
     pub fn load(dir: &Path) -> Result<Self, CheckpointError> {
         let meta = checkpoint::read_meta(dir)?;
         let bytes = checkpoint::read_model_bytes(dir, &meta)?;
+        checkpoint::check_networks_fit_model_file(dir, &meta, bytes.len(), false)?;
         let path = dir.join(MODEL_FILE);
         let sizes = layer_sizes(meta.obs_dim, &meta.config.actor_hidden, meta.num_actions);
         let mut actor = Mlp::new(&sizes, meta.config.activation);

@@ -18,6 +18,12 @@ use std::path::{Path, PathBuf};
 
 /// The `format` string this module reads.
 pub const EPISODE_FORMAT: &str = "highway-env-golden-episode/1";
+/// Largest accepted `config.observation.vehicles_count` (highway-env's default is 15; the
+/// observation buffer is rows × features).
+pub const MAX_OBSERVED_VEHICLES: usize = 1024;
+/// Largest accepted frame counter of an initial state (2^53 frames at 15 Hz are 19 million
+/// years; anything above is corrupt and would overflow during the replay).
+pub const MAX_FRAME_COUNTER: u64 = 1 << 53;
 
 /// Why an episode file cannot be replayed. The message is one line naming the file, the
 /// field (as a JSON path) and what was expected.
@@ -575,6 +581,10 @@ pub fn vehicle_from_state(
     if idm_values.iter().any(|x| !x.is_finite()) {
         return Err(bad("constants", "finite IDM constants and DELTA"));
     }
+    if idm.acc_max_mps2 < 0.0 {
+        // The IDM clips its acceleration to ±ACC_MAX.
+        return Err(bad("constants.ACC_MAX", "a number >= 0"));
+    }
     let mut v = Vehicle::new(
         state.id,
         kind,
@@ -734,8 +744,11 @@ impl EpisodeFile {
                 );
             }
         }
-        if o.vehicles_count == 0 {
-            return bad("config.observation.vehicles_count", "at least 1");
+        if o.vehicles_count == 0 || o.vehicles_count > MAX_OBSERVED_VEHICLES {
+            return bad(
+                "config.observation.vehicles_count",
+                &format!("1 to {MAX_OBSERVED_VEHICLES}"),
+            );
         }
         if let Some(features) = &o.features {
             for (k, f) in features.iter().enumerate() {
@@ -773,6 +786,13 @@ impl EpisodeFile {
         let e = &self.initial_state.env;
         if !e.time.is_finite() {
             return bad("initial_state.env.time", "a finite time");
+        }
+        // The replay adds one per frame to both counters.
+        if e.steps > MAX_FRAME_COUNTER {
+            return bad("initial_state.env.steps", "a frame count of at most 2^53");
+        }
+        if r.steps > MAX_FRAME_COUNTER {
+            return bad("initial_state.road.steps", "a frame count of at most 2^53");
         }
         let names = meta_action_names(c.action.lateral, c.action.longitudinal);
         if self.actions.len() != self.steps.len() {
