@@ -27,6 +27,12 @@ struct Cli {
 enum Command {
     /// Run a reference driver (rule-based or random) and print outcome rates.
     Simulate(commands::simulate::Args),
+    /// Train CPPO (the curriculum) or a PPO baseline; resume an interrupted run.
+    Train(commands::train::Args),
+    /// Outcome rates of a policy or reference driver per number of surrounding vehicles.
+    Eval(commands::eval::Args),
+    /// Train and evaluate every method and write the report, figures and results.json.
+    Reproduce(commands::reproduce::Args),
     /// Draw one episode: an animated GIF, a frame, or a figure of chosen timesteps.
     Render(commands::render::Args),
     /// Throughput figures of the simulator, the environment and rendering.
@@ -46,6 +52,9 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Simulate(args) => commands::simulate::run(args),
+        Command::Train(args) => commands::train::run(args),
+        Command::Eval(args) => commands::eval::run(args),
+        Command::Reproduce(args) => commands::reproduce::run(args),
         Command::Render(args) => commands::render::run(args),
         Command::Bench(args) => commands::bench::run(args),
         Command::Conformance(args) => commands::conformance::run(args),

@@ -178,15 +178,17 @@ pub fn report_markdown(o: &ReproduceOutcome) -> Result<String, ExperimentError> 
     ) {
         let _ = writeln!(s);
         for m in o.methods.iter().filter(|m| m.method != Method::Cppo) {
-            let ours = 100.0 * (1.0 - c.mean_train_seconds() / m.mean_train_seconds().max(1e-9));
-            let paper =
-                100.0 * (1.0 - paper_train_seconds(Method::Cppo) / paper_train_seconds(m.method));
+            let ours = 100.0 * c.mean_train_seconds() / m.mean_train_seconds().max(1e-9);
+            let paper = 100.0 * paper_train_seconds(Method::Cppo) / paper_train_seconds(m.method);
             let _ = writeln!(
                 s,
-                "- CPPO vs {}: {:.1} % less training time (paper: {:.1} %).",
-                m.method.paper_label(),
+                "- CPPO trained in {:.1} % of the time of {} ({} by {:.1} %; paper: {:.1} %, faster by {:.1} %).",
                 ours,
-                paper
+                m.method.paper_label(),
+                if ours <= 100.0 { "faster" } else { "slower" },
+                (100.0 - ours).abs(),
+                paper,
+                100.0 - paper
             );
         }
     }

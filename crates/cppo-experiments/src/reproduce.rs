@@ -119,6 +119,18 @@ impl ReproduceConfig {
         }
     }
 
+    /// Reads and validates a settings file; errors name the file and the field.
+    pub fn from_toml_file(path: &Path) -> Result<ReproduceConfig, ExperimentError> {
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ExperimentError::config(&origin, format!("cannot read: {e}")))?;
+        let cfg: ReproduceConfig = toml::from_str(&text)
+            .map_err(|e| ExperimentError::config(&origin, e.message().trim()))?;
+        cfg.validate()
+            .map_err(|m| ExperimentError::config(&origin, m))?;
+        Ok(cfg)
+    }
+
     /// Checks every field; the message names the first bad one.
     pub fn validate(&self) -> Result<(), String> {
         if self.seeds == 0 {

@@ -2,5 +2,8 @@
 
 pub mod bench;
 pub mod conformance;
+pub mod eval;
 pub mod render;
+pub mod reproduce;
 pub mod simulate;
+pub mod train;

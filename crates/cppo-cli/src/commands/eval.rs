@@ -1,0 +1,83 @@
+//! `cppo eval`: outcome rates of a saved policy, the rule-based driver or random actions at
+//! each number of surrounding vehicles, with 95 % Wilson intervals and the mean time to goal.
+
+use crate::commands::train::cli_error;
+use crate::error::CliError;
+use crate::task_config::load_task_config;
+use clap::Args as ClapArgs;
+use cppo_experiments::evaluation::{evaluate_driver, DriverSpec};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(ClapArgs, Debug)]
+pub struct Args {
+    /// `rule`, `random`, or a policy directory (e.g. runs/cppo-seed0/pi3).
+    #[arg(long, value_name = "DIR|rule|random")]
+    pub policy: String,
+    /// Comma-separated numbers of surrounding vehicles.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0,1,2,3,4,5,6",
+        value_name = "N,..."
+    )]
+    pub vehicles: Vec<u32>,
+    /// Episodes per vehicle count.
+    #[arg(long, default_value_t = 200, value_name = "E")]
+    pub episodes: usize,
+    /// Evaluation seed (episode seeds are disjoint from every training seed).
+    #[arg(long, default_value_t = 0, value_name = "S")]
+    pub seed: u64,
+    /// Task config (TOML); for a policy, the task it was trained on is used by default.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Print JSON instead of the Markdown table.
+    #[arg(long, conflicts_with = "csv")]
+    pub json: bool,
+    /// Print CSV instead of the Markdown table.
+    #[arg(long)]
+    pub csv: bool,
+    /// Also write eval.md, eval.csv and eval.json into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+pub fn run(args: Args) -> Result<ExitCode, CliError> {
+    if args.episodes == 0 {
+        return Err(CliError::input("--episodes: expected at least 1, got 0"));
+    }
+    let max = cppo_env::config::MAX_SURROUNDING_VEHICLES;
+    if let Some(n) = args.vehicles.iter().find(|&&n| n > max) {
+        return Err(CliError::input(format!(
+            "--vehicles: expected counts of at most {max}, got {n}"
+        )));
+    }
+    let task = match &args.config {
+        Some(p) => Some(load_task_config(Some(p))?),
+        None => None,
+    };
+    let spec = DriverSpec::parse(&args.policy);
+    let report = evaluate_driver(
+        &spec,
+        task.as_ref(),
+        &args.vehicles,
+        args.episodes,
+        args.seed,
+    )
+    .map_err(cli_error)?;
+    if let Some(dir) = &args.out {
+        report.write_files(dir).map_err(cli_error)?;
+    }
+    if args.json {
+        println!("{}", report.to_json());
+    } else if args.csv {
+        print!("{}", report.to_csv(true));
+    } else {
+        println!(
+            "driver {}, {} episodes per N_sv, seed {}\n",
+            report.driver, args.episodes, args.seed
+        );
+        print!("{}", report.to_markdown());
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,139 @@
+//! The `train`, `eval` and `reproduce` subcommands: exit statuses, one-line errors naming the
+//! file and field, JSON output, and train → stop → resume.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn cppo(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cppo"))
+        .args(args)
+        .output()
+        .expect("the cppo binary runs")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cppo-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn eval_prints_json_rows_that_sum_to_100() {
+    let o = cppo(&[
+        "eval",
+        "--policy",
+        "rule",
+        "--vehicles",
+        "0,3",
+        "--episodes",
+        "6",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for r in rows {
+        let sum: f64 = ["success", "collision", "timeout", "offroad"]
+            .iter()
+            .map(|k| r[*k].as_f64().unwrap())
+            .sum();
+        assert!((sum - 100.0).abs() < 1e-9);
+        assert_eq!(r["episodes"], 6);
+    }
+}
+
+#[test]
+fn bad_input_is_a_one_line_error_with_status_2() {
+    let dir = temp_dir("bad");
+    let bad_cfg = dir.join("bad.toml");
+    std::fs::write(
+        &bad_cfg,
+        "[[curriculum.stages]]\nvehicles = 0\nepisodes = 5\nclip = 1.5\n",
+    )
+    .unwrap();
+    let bad_cfg = bad_cfg.to_str().unwrap().to_string();
+    let cases: Vec<(Vec<&str>, Vec<&str>)> = vec![
+        (
+            vec!["eval", "--policy", "/no/such/policy/dir"],
+            vec!["/no/such/policy/dir"],
+        ),
+        (
+            vec!["eval", "--policy", "rule", "--vehicles", "99"],
+            vec!["--vehicles"],
+        ),
+        (
+            vec!["eval", "--policy", "rule", "--episodes", "0"],
+            vec!["--episodes"],
+        ),
+        (
+            vec!["train", "--config", &bad_cfg],
+            vec!["bad.toml", "curriculum.stages[0].clip"],
+        ),
+        (vec!["train", "--method", "ppo"], vec!["--method"]),
+        (
+            vec!["train", "--resume", "/no/such/run"],
+            vec!["/no/such/run"],
+        ),
+        (
+            vec!["reproduce", "--seeds", "0", "--out", dir.to_str().unwrap()],
+            vec!["--seeds"],
+        ),
+    ];
+    for (args, needles) in cases {
+        let o = cppo(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{args:?}: {err:?} lacks {n:?}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn train_stops_and_resumes_and_its_policy_evaluates() {
+    let dir = temp_dir("train");
+    let run = dir.join("run");
+    let run_s = run.to_str().unwrap();
+    let o = cppo(&[
+        "train",
+        "--method",
+        "ppo_eps0.25",
+        "--quick",
+        "--out",
+        run_s,
+        "--max-updates",
+        "2",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("--resume"));
+    let o = cppo(&["train", "--resume", run_s, "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("final policy"));
+    let policy = run.join("pi1");
+    let o = cppo(&[
+        "eval",
+        "--policy",
+        policy.to_str().unwrap(),
+        "--vehicles",
+        "2",
+        "--episodes",
+        "3",
+        "--csv",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout).lines().count(),
+        2,
+        "header and one row"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
