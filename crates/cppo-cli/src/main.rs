@@ -5,6 +5,7 @@
 //! Nothing panics on bad input.
 
 mod commands;
+mod demo;
 mod episode_render;
 mod error;
 mod task_config;
