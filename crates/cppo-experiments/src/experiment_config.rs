@@ -21,7 +21,7 @@
 //! promotion = { success_rate = 0.95, window_episodes = 200 }   # optional early end
 //! clip = 0.25              # or [{ epsilon = 0.2 }, { after_episodes = 1000, epsilon = 0.15 }]
 //! [validation]
-//! every_updates = 10
+//! every_updates = 5
 //! episodes = 50
 //! vehicles = [0, 2, 4, 6]
 //! seed = 7
@@ -153,7 +153,7 @@ fn default_true() -> bool {
 #[serde(deny_unknown_fields, default)]
 pub struct ValidationConfig {
     /// Evaluate after every this many updates (and at every stage end); 0 = never.
-    /// Default 10.
+    /// Default 5.
     pub every_updates: u64,
     /// Episodes per vehicle count. Default 50.
     pub episodes: usize,
@@ -167,7 +167,7 @@ pub struct ValidationConfig {
 impl Default for ValidationConfig {
     fn default() -> Self {
         ValidationConfig {
-            every_updates: 10,
+            every_updates: 5,
             episodes: 50,
             vehicles: vec![0, 2, 4, 6],
             seed: 7,

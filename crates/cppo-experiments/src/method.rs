@@ -32,9 +32,9 @@ pub const STAGE1_EPISODES: u64 = 2_000;
 /// Episode at which stage 2 ends (the paper's Fig. 2).
 pub const STAGE2_END_EPISODE: u64 = 5_000;
 /// Episodes of stage 3.
-pub const STAGE3_EPISODES: u64 = 15_000;
+pub const STAGE3_EPISODES: u64 = 45_000;
 /// Episodes into stage 3 after which ε drops from 0.2 to 0.15.
-pub const STAGE3_DECAY_AFTER_EPISODES: u64 = 5_000;
+pub const STAGE3_DECAY_AFTER_EPISODES: u64 = 10_000;
 
 impl Method {
     /// All methods, in report order.
@@ -79,19 +79,44 @@ impl Method {
     }
 }
 
-/// The PPO hyper-parameters shared by all methods (Table I plus our choices, see
-/// docs/EXPERIMENTS.md).
+/// The PPO hyper-parameters shared by all methods: Table I (learning rates 5e-4 / 1e-3,
+/// γ = 0.9, 20 epochs, the paper's networks) plus our choices, measured in docs/EXPERIMENTS.md:
+/// 32 envs × 128 steps (batch 4,096) with minibatches of 1,024 (larger batches gave clearly
+/// better policies than 1,024 or 2,048 at the same episode budget), GAE λ = 0.95 and an entropy
+/// bonus of 0.1, without which the policy turns deterministic in stage 1 and never explores
+/// the waiting and lane-change manoeuvres the traffic stages need.
 pub fn shared_ppo_config() -> PpoConfig {
     PpoConfig {
-        num_envs: 16,
+        num_envs: 32,
         rollout_steps: 128,
-        minibatch_size: 512,
+        minibatch_size: 1024,
         epochs: 20,
         gamma: 0.9,
         gae_lambda: 0.95,
-        entropy_coef: 0.0,
+        entropy_coef: 0.1,
         ..PpoConfig::default()
     }
+}
+
+/// The task all methods train and are evaluated on (see docs/EXPERIMENTS.md for why each
+/// value): `TaskConfig::default()` with decisions at 1 Hz (γ = 0.9 then looks ~10 s ahead,
+/// enough to see that waiting for a gap pays), any lane of the goal exit counts as arrived,
+/// positions scaled by 50 m (lanes 4 m apart differ by 0.08 in the observation), and reward
+/// weights that make a crash (−(2 + 1·v + 0.5·N_car)) cost far more than a delayed success.
+pub fn cppo_task() -> TaskConfig {
+    let mut t = TaskConfig::default();
+    t.simulation.policy_frequency_hz = 1;
+    t.ego.require_goal_lane = false;
+    t.observation.position_range_m = 50.0;
+    let r = &mut t.reward;
+    r.survival = 0.0;
+    r.lane_change = 0.0;
+    r.timeout = 1.0;
+    r.collision = 2.0;
+    r.collision_per_mps = 1.0;
+    r.collision_per_car = 0.5;
+    r.dense_traffic_vehicles = 6.0;
+    t
 }
 
 /// The CPPO curriculum.
@@ -101,7 +126,7 @@ pub fn cppo_config() -> ExperimentConfig {
         method: Method::Cppo.name().into(),
         seed: 0,
         checkpoint_every_updates: 25,
-        task: TaskConfig::default(),
+        task: cppo_task(),
         ppo: shared_ppo_config(),
         curriculum: CurriculumConfig {
             carry_value_network: true,
@@ -117,7 +142,7 @@ pub fn cppo_config() -> ExperimentConfig {
                 },
                 StageConfig {
                     name: "a few vehicles".into(),
-                    vehicles: CountRange::Range { min: 1, max: 2 },
+                    vehicles: CountRange::Range { min: 1, max: 3 },
                     episodes: Some(STAGE2_END_EPISODE - STAGE1_EPISODES),
                     steps: None,
                     promotion: None,

@@ -60,7 +60,7 @@ impl Default for EvalSettings {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlotSettings {
-    /// Savitzky–Golay window (episodes, odd). Default 501.
+    /// Savitzky–Golay window (episodes, odd). Default 2001 (4 % of the default 50,000 episodes).
     pub savgol_window: usize,
     /// Savitzky–Golay polynomial order (< window). Default 3.
     pub savgol_order: usize,
@@ -69,7 +69,7 @@ pub struct PlotSettings {
 impl Default for PlotSettings {
     fn default() -> Self {
         PlotSettings {
-            savgol_window: 501,
+            savgol_window: 2001,
             savgol_order: 3,
         }
     }
@@ -431,7 +431,7 @@ pub fn reproduce(
                 .iter()
                 .enumerate()
                 .skip(1)
-                .map(|(i, s)| (s.start_episode as f64, format!("CPPO stage {}", i + 1)))
+                .map(|(i, s)| (s.start_episode as f64, format!("stage {}", i + 1)))
                 .collect()
         })
         .unwrap_or_default();
