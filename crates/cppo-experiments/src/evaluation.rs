@@ -284,7 +284,7 @@ impl EvalReport {
             ("eval.json", self.to_json()),
         ] {
             let path = dir.join(name);
-            std::fs::write(&path, text).map_err(ExperimentError::io(&path))?;
+            crate::training_run::write_text(&path, &text)?;
         }
         Ok(())
     }

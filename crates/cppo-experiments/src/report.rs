@@ -397,5 +397,5 @@ pub fn report_markdown(o: &ReproduceOutcome) -> Result<String, ExperimentError> 
 pub fn write_report(o: &ReproduceOutcome) -> Result<(), ExperimentError> {
     let path = o.out.join("report.md");
     let text = report_markdown(o)?;
-    std::fs::write(&path, text).map_err(ExperimentError::io(&path))
+    crate::training_run::write_text(&path, &text)
 }

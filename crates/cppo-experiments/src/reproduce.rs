@@ -26,8 +26,8 @@ use crate::figures::{
 use crate::method::Method;
 use crate::results::{pool_reports, MethodResult, ResultRow, Results};
 use crate::training_run::{
-    read_summary, resume, train, NoObserver, RunOptions, RunSummary, CHECKPOINT_DIR, EPISODES_CSV,
-    EXPERIMENT_FILE, RUN_STATE_FILE, SUMMARY_FILE,
+    has_resumable_checkpoint, read_summary, resume, train, NoObserver, RunOptions, RunSummary,
+    EPISODES_CSV, EXPERIMENT_FILE, SUMMARY_FILE,
 };
 use cppo_env::config::MAX_SURROUNDING_VEHICLES;
 use serde::{Deserialize, Serialize};
@@ -259,7 +259,7 @@ pub fn built_in_methods(quick: bool) -> Vec<(Method, ExperimentConfig)> {
 }
 
 fn write(path: &Path, text: &str) -> Result<(), ExperimentError> {
-    std::fs::write(path, text).map_err(ExperimentError::io(path))
+    crate::training_run::write_text(path, text)
 }
 
 /// Trains `cfg` into `dir`, or reuses / resumes the run already there.
@@ -284,7 +284,7 @@ fn run_or_reuse(
         if dir.join(SUMMARY_FILE).exists() {
             return read_summary(dir);
         }
-        if dir.join(CHECKPOINT_DIR).join(RUN_STATE_FILE).exists() {
+        if has_resumable_checkpoint(dir) {
             return resume(dir, &opts, &mut NoObserver);
         }
         // Interrupted before its first checkpoint: start again.

@@ -47,6 +47,10 @@ pub const UPDATES_CSV: &str = "updates.csv";
 pub const VALIDATION_CSV: &str = "validation.csv";
 /// The resumable checkpoint.
 pub const CHECKPOINT_DIR: &str = "checkpoint";
+/// Where a new checkpoint is assembled before it replaces [`CHECKPOINT_DIR`].
+pub const CHECKPOINT_TMP_DIR: &str = "checkpoint.tmp";
+/// The previous checkpoint while the new one is moved in.
+pub const CHECKPOINT_OLD_DIR: &str = "checkpoint.old";
 /// Curriculum state beside the checkpoint.
 pub const RUN_STATE_FILE: &str = "run_state.json";
 /// Summary of a finished run.
@@ -230,11 +234,79 @@ fn stage_env(cfg: &ExperimentConfig, stage: &StageConfig) -> Result<TaskVecEnv, 
         .map_err(|e| ExperimentError::config(EXPERIMENT_FILE, format!("task: {e}")))
 }
 
-fn write_text(path: &Path, text: &str) -> Result<(), ExperimentError> {
+/// Writes a result file atomically (temporary file, fsync, rename).
+pub(crate) fn write_text(path: &Path, text: &str) -> Result<(), ExperimentError> {
     write_atomic(path, text.as_bytes()).map_err(|e| ExperimentError::Io {
         path: path.to_path_buf(),
         source: std::io::Error::other(e.to_string()),
     })
+}
+
+fn remove_dir_if_present(dir: &Path) -> Result<(), ExperimentError> {
+    match std::fs::remove_dir_all(dir) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(ExperimentError::io(dir)(e)),
+        _ => Ok(()),
+    }
+}
+
+fn rename(from: &Path, to: &Path) -> Result<(), ExperimentError> {
+    std::fs::rename(from, to).map_err(ExperimentError::io(from))
+}
+
+/// Persists renames in `dir` (harmless where a folder cannot be synced).
+fn sync_dir(dir: &Path) {
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+}
+
+/// Whether `out` holds a resumable checkpoint (also one left as [`CHECKPOINT_OLD_DIR`] by a
+/// crash while a newer one was moved in).
+pub fn has_resumable_checkpoint(out: &Path) -> bool {
+    [CHECKPOINT_DIR, CHECKPOINT_OLD_DIR]
+        .iter()
+        .any(|d| out.join(d).join(RUN_STATE_FILE).exists())
+}
+
+/// Saves the trainer and the run state as the run's checkpoint, so that a crash at any
+/// moment leaves one complete checkpoint: everything is written (each file fsynced) into
+/// [`CHECKPOINT_TMP_DIR`], then `checkpoint/` is renamed to [`CHECKPOINT_OLD_DIR`], the new
+/// one to `checkpoint/`, and the old one is removed. [`recover_checkpoint`] finishes or
+/// undoes an interrupted swap.
+fn save_run_checkpoint(
+    out: &Path,
+    trainer: &Trainer,
+    env: &TaskVecEnv,
+    state: &RunState,
+) -> Result<(), ExperimentError> {
+    let tmp = out.join(CHECKPOINT_TMP_DIR);
+    remove_dir_if_present(&tmp)?;
+    trainer.save_checkpoint(&tmp, Some(env))?;
+    let json = serde_json::to_string_pretty(state).expect("a RunState always serializes");
+    write_text(&tmp.join(RUN_STATE_FILE), &json)?;
+    let (cur, old) = (out.join(CHECKPOINT_DIR), out.join(CHECKPOINT_OLD_DIR));
+    if cur.exists() {
+        remove_dir_if_present(&old)?;
+        rename(&cur, &old)?;
+    }
+    rename(&tmp, &cur)?;
+    sync_dir(out);
+    remove_dir_if_present(&old)
+}
+
+/// Leaves the last complete checkpoint of `out` in `checkpoint/` after a crash during
+/// [`save_run_checkpoint`]; whether there is one.
+fn recover_checkpoint(out: &Path) -> Result<bool, ExperimentError> {
+    let (cur, old) = (out.join(CHECKPOINT_DIR), out.join(CHECKPOINT_OLD_DIR));
+    remove_dir_if_present(&out.join(CHECKPOINT_TMP_DIR))?;
+    if !cur.join(RUN_STATE_FILE).exists() && old.join(RUN_STATE_FILE).exists() {
+        remove_dir_if_present(&cur)?;
+        rename(&old, &cur)?;
+        sync_dir(out);
+    } else {
+        remove_dir_if_present(&old)?;
+    }
+    Ok(cur.join(RUN_STATE_FILE).exists())
 }
 
 /// Keeps the header and the first `rows` rows of a CSV file (drops rows written after the
@@ -253,7 +325,7 @@ fn truncate_csv(path: &Path, rows: u64) -> Result<(), ExperimentError> {
     }
     let mut out = kept.join("\n");
     out.push('\n');
-    std::fs::write(path, out).map_err(ExperimentError::io(path))
+    write_text(path, &out)
 }
 
 fn stage_budget_reached(stage: &StageConfig, episodes: u64, steps: u64) -> bool {
@@ -339,7 +411,7 @@ pub fn train(
     observer: &mut dyn RunObserver,
 ) -> Result<RunSummary, ExperimentError> {
     let cfg = cfg.clone().validated("<config>")?;
-    if out.join(CHECKPOINT_DIR).join(RUN_STATE_FILE).exists() || out.join(SUMMARY_FILE).exists() {
+    if has_resumable_checkpoint(out) || out.join(SUMMARY_FILE).exists() {
         return Err(ExperimentError::config(
             out.display().to_string(),
             "already holds a training run; resume it with --resume or choose another --out",
@@ -385,6 +457,10 @@ pub fn resume(
         ));
     }
     let cfg = ExperimentConfig::from_toml_file(&cfg_path)?;
+    if !recover_checkpoint(out)? {
+        // Interrupted before its first checkpoint: nothing to continue, start again.
+        return train(&cfg, out, opts, observer);
+    }
     let ckpt = out.join(CHECKPOINT_DIR);
     let state_path = ckpt.join(RUN_STATE_FILE);
     let state_text = std::fs::read_to_string(&state_path).map_err(|e| {
@@ -572,10 +648,7 @@ fn run_loop(
         if checkpoint_due {
             logs.flush()?;
             state.recent_outcomes = recent.iter().copied().collect();
-            let ckpt = out.join(CHECKPOINT_DIR);
-            trainer.save_checkpoint(&ckpt, Some(&env))?;
-            let json = serde_json::to_string_pretty(&state).expect("a RunState always serializes");
-            write_text(&ckpt.join(RUN_STATE_FILE), &json)?;
+            save_run_checkpoint(out, &trainer, &env, &state)?;
         }
         state.wall_train_s += clock.elapsed().as_secs_f64();
 

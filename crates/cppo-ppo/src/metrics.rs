@@ -224,12 +224,15 @@ impl CsvLog {
         })
     }
 
-    /// Flushes buffered rows to the file.
+    /// Flushes buffered rows to the file and to the disk (a checkpoint written after this
+    /// may count on its rows surviving a crash).
     pub fn flush(&mut self) -> Result<(), CsvError> {
-        self.file.flush().map_err(|source| CsvError {
+        let err = |source| CsvError {
             path: self.path.clone(),
             source,
-        })
+        };
+        self.file.flush().map_err(err)?;
+        self.file.get_ref().sync_data().map_err(err)
     }
 }
 
