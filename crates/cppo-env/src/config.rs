@@ -51,7 +51,10 @@ impl ConfigError {
 /// A count that is either fixed or drawn uniformly from an inclusive range per episode.
 /// TOML: `vehicles = 3` or `vehicles = { min = 0, max = 6 }`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[serde(
+    untagged,
+    expecting = "expected a count (e.g. 4) or { min = 0, max = 6 }"
+)]
 pub enum CountRange {
     Fixed(u32),
     Range { min: u32, max: u32 },
@@ -68,7 +71,7 @@ impl CountRange {
 
 /// A lane id that is either fixed or drawn uniformly per episode. TOML: `"random"` or `0`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[serde(untagged, expecting = "expected \"random\" or a lane id (0, 1, ...)")]
 pub enum LaneChoice {
     Fixed(u8),
     Random(RandomTag),
@@ -404,6 +407,38 @@ fn check_positive(field: &str, v: f64) -> Result<(), ConfigError> {
     Ok(())
 }
 
+/// "line L, column C: `the line`" (1-based) of byte `offset` of `text`: the line names the
+/// key where a syntax error has no field path.
+pub fn line_column(text: &str, offset: usize) -> String {
+    let offset = offset.min(text.len());
+    let before = &text.as_bytes()[..offset];
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    let column = before.iter().rev().take_while(|&&b| b != b'\n').count() + 1;
+    let source: String = text
+        .lines()
+        .nth(line - 1)
+        .unwrap_or("")
+        .trim()
+        .chars()
+        .take(80)
+        .collect();
+    if source.is_empty() {
+        format!("line {line}, column {column}")
+    } else {
+        format!("line {line}, column {column}: `{source}`")
+    }
+}
+
+/// A parser message on one line.
+pub fn one_line(message: &str) -> String {
+    message
+        .trim()
+        .split('\n')
+        .map(str::trim)
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
 /// Smallest `traffic.min_spacing_m` (m): the spawn search walks the 100 m approach in steps
 /// of the spacing, and closer than a fifth of a vehicle length is a collision anyway.
 pub const MIN_SPAWN_SPACING_M: f64 = 1.0;
@@ -442,13 +477,26 @@ impl TaskConfig {
 
     /// Parse TOML text; `origin` names the source in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<TaskConfig, ConfigError> {
-        let cfg: TaskConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
-            path: origin.to_string(),
-            message: e.message().to_string()
-                + &e.span()
-                    .map(|s| format!(" (at byte {})", s.start))
-                    .unwrap_or_default(),
-        })?;
+        // The path of the bad field (`simulation.duration_s`) for type and missing-key
+        // errors, whose messages do not name it.
+        let cfg: TaskConfig = serde_path_to_error::deserialize(toml::Deserializer::new(text))
+            .map_err(|e| {
+                let field = e.path().to_string();
+                let e = e.into_inner();
+                let at = e
+                    .span()
+                    .map(|s| format!(" ({})", line_column(text, s.start)))
+                    .unwrap_or_default();
+                let field = if field.is_empty() || field == "." {
+                    String::new()
+                } else {
+                    format!("field `{field}`: ")
+                };
+                ConfigError::Parse {
+                    path: origin.to_string(),
+                    message: format!("{field}{}{at}", one_line(e.message())),
+                }
+            })?;
         cfg.validate().map_err(|e| e.in_file(origin))?;
         Ok(cfg)
     }

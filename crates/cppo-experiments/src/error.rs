@@ -51,6 +51,18 @@ impl ExperimentError {
         }
     }
 
+    /// A task-config error; its file is named once (`origin` for errors without a file).
+    pub fn task(e: cppo_env::config::ConfigError, origin: &str) -> Self {
+        use cppo_env::config::ConfigError;
+        match e {
+            ConfigError::Parse { path, message } => ExperimentError::config(path, message),
+            ConfigError::Io { path, source } => {
+                ExperimentError::config(path, format!("cannot read: {source}"))
+            }
+            other => ExperimentError::config(origin, other.to_string()),
+        }
+    }
+
     /// An I/O error on `path`.
     pub fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ExperimentError + '_ {
         move |source| ExperimentError::Io {

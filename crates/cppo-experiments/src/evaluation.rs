@@ -82,7 +82,7 @@ pub fn policy_task_config(dir: &Path) -> Result<TaskConfig, ExperimentError> {
     let file = dir.join(POLICY_TASK_FILE);
     if file.exists() {
         return TaskConfig::from_toml_file(&file)
-            .map_err(|e| ExperimentError::config(file.display().to_string(), e.to_string()));
+            .map_err(|e| ExperimentError::task(e, &file.display().to_string()));
     }
     let meta = cppo_ppo::read_meta(dir)?;
     match meta.env.as_ref().map(|e| &e.extra["task"]) {

@@ -65,7 +65,10 @@ pub struct ClipStep {
 /// A stage's clipping parameter: constant, or stepping down within the stage (the paper's
 /// stage 3 keeps 0.2 for its first episodes, then 0.15).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[serde(
+    untagged,
+    expecting = "expected a clipping ε (e.g. 0.2) or a list of { epsilon, after_episodes or after_steps }"
+)]
 pub enum StageClip {
     /// ε for the whole stage.
     Constant(f32),
@@ -223,6 +226,15 @@ fn merge_tables(base: &mut toml::Table, over: toml::Table) {
     }
 }
 
+/// A TOML syntax error with its line and column.
+fn syntax_error(e: &toml::de::Error, text: &str) -> String {
+    let at = e
+        .span()
+        .map(|s| format!(" ({})", cppo_env::config::line_column(text, s.start)))
+        .unwrap_or_default();
+    format!("{}{at}", cppo_env::config::one_line(e.message()))
+}
+
 fn bad(field: &str, expected: impl std::fmt::Display) -> String {
     format!("field `{field}`: expected {expected}")
 }
@@ -235,9 +247,9 @@ impl ExperimentConfig {
         origin: &str,
         base_dir: Option<&Path>,
     ) -> Result<ExperimentConfig, ExperimentError> {
-        let mut root: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| ExperimentError::config(origin, e.message().trim()))?;
+        let mut root: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            ExperimentError::config(origin, syntax_error(&e, text))
+        })?;
         if root
             .get("ppo")
             .and_then(|p| p.as_table())
@@ -262,7 +274,7 @@ impl ExperimentConfig {
             let task_origin = path.display().to_string();
             // Parse and validate on its own first, so errors name the task file.
             TaskConfig::from_toml_str(&task_text, &task_origin)
-                .map_err(|e| ExperimentError::config(&task_origin, e.to_string()))?;
+                .map_err(|e| ExperimentError::task(e, &task_origin))?;
             let mut task: toml::Table = task_text.parse().map_err(|e: toml::de::Error| {
                 ExperimentError::config(&task_origin, e.message().trim())
             })?;
@@ -271,9 +283,21 @@ impl ExperimentConfig {
             }
             root.insert("task".into(), toml::Value::Table(task));
         }
-        let cfg: ExperimentConfig = toml::Value::Table(root)
-            .try_into()
-            .map_err(|e: toml::de::Error| ExperimentError::config(origin, e.message().trim()))?;
+        // The path of the bad field (`ppo.epochs`) for type and missing-key errors, whose
+        // messages do not name it.
+        let cfg: ExperimentConfig = serde_path_to_error::deserialize(toml::Value::Table(root))
+            .map_err(|e| {
+                let field = e.path().to_string();
+                let message = cppo_env::config::one_line(e.into_inner().message());
+                ExperimentError::config(
+                    origin,
+                    if field.is_empty() || field == "." {
+                        message
+                    } else {
+                        format!("field `{field}`: {message}")
+                    },
+                )
+            })?;
         cfg.validated(origin)
     }
 

@@ -366,11 +366,21 @@ impl<N: PolicyValueNet> Trainer<N> {
 pub fn read_meta(dir: &Path) -> Result<CheckpointMeta, CheckpointError> {
     let path = dir.join(META_FILE);
     let bytes = std::fs::read(&path).map_err(io_err(&path))?;
+    // The path of the bad field (`obs_dim`) for type and missing-key errors.
     let meta: CheckpointMeta =
-        serde_json::from_slice(&bytes).map_err(|e| CheckpointError::Corrupt {
-            path: path.clone(),
-            reason: format!("not a valid checkpoint description: {e}"),
-        })?;
+        serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_slice(&bytes))
+            .map_err(|e| {
+                let field = e.path().to_string();
+                let field = if field.is_empty() || field == "." {
+                    String::new()
+                } else {
+                    format!("field `{field}`: ")
+                };
+                CheckpointError::Corrupt {
+                    path: path.clone(),
+                    reason: format!("not a valid checkpoint description: {field}{}", e.inner()),
+                }
+            })?;
     if meta.format != FORMAT_NAME || meta.version != FORMAT_VERSION {
         return Err(CheckpointError::Corrupt {
             path,
