@@ -895,3 +895,80 @@ fn episode_wrong_types_and_values() {
         assert_bad_episode(&f, &[&f, field, "expected"]);
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// Regressions found by the tests above
+
+/// clap printed usage errors over four to six lines (error, tip, usage block, pointer to
+/// --help); `main` now folds them into one.
+#[test]
+fn regression_usage_errors_spanned_several_lines() {
+    assert_bad_input(
+        &["simulate", "--vehicle", "3"],
+        &["--vehicle", "tip", "--vehicles", "--help"],
+    );
+    assert_bad_input(&["eval"], &["required", "--policy"]);
+    // --help still prints the full text, with status 0.
+    let out = cppo(&["simulate", "--help"]);
+    assert!(out.status.success() && text(&out.stdout).lines().count() > 5);
+}
+
+/// A wrongly typed TOML value gave `invalid type: string "long", expected f64 (at byte 26)`
+/// without the key; errors now carry the field path, the line and the source line.
+#[test]
+fn regression_toml_type_errors_did_not_name_the_field() {
+    let d = scratch("regression-toml");
+    let f = write(
+        &d,
+        "t.toml",
+        "[ego]\nmax_accel_mps2 = 8.0\n[simulation]\nduration_s = \"long\"\n",
+    );
+    assert_bad_input(
+        &["simulate", "--config", &f],
+        &[
+            "field `simulation.duration_s`",
+            "line 4",
+            "duration_s = \"long\"",
+        ],
+    );
+    let f = write(&d, "e.toml", TINY_RUN.replace("epochs = 1", "epochs = 1.5"));
+    assert_bad_input(
+        &["train", "--config", &f, "--out", "unused"],
+        &["field `ppo.epochs`"],
+    );
+    let f = write(&d, "h.toml", "[simulat");
+    assert_bad_input(
+        &["simulate", "--config", &f],
+        &["invalid table header", "line 1"],
+    );
+}
+
+/// A wrongly typed `checkpoint.json` value gave `invalid type: string "68", expected usize
+/// at line 40 column 17` without the key.
+#[test]
+fn regression_checkpoint_json_type_errors_did_not_name_the_field() {
+    let p = policy_copy("regression-meta");
+    let meta = p.join("checkpoint.json");
+    let text = std::fs::read_to_string(&meta).unwrap();
+    std::fs::write(
+        &meta,
+        text.replacen("\"seed\": 1,", "\"seed\": \"one\",", 1),
+    )
+    .unwrap();
+    assert_bad_input(
+        &strs(&eval_args(&p)),
+        &["checkpoint.json", "field `config.seed`", "expected u64"],
+    );
+}
+
+/// An error in a `task_file` or a policy's `task.toml` named the file twice
+/// (`t.toml: t.toml: ...`).
+#[test]
+fn regression_task_file_errors_named_the_file_twice() {
+    let p = policy_copy("regression-twice");
+    let task = write(&p, "task.toml", "[ego]\nstart_lane = 9\n");
+    let out = cppo(&strs(&eval_args(&p)));
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.matches(task.as_str()).count(), 1, "{stderr}");
+}

@@ -11,7 +11,7 @@
 //! | `updates.csv` | one row per PPO update: the trainer's metrics (`rate_*` outcome shares, losses, KL, ε, ...), `episodes_in_stage`, and cumulative training seconds `wall_train_s` |
 //! | `validation.csv` | greedy evaluation during training: mean success/collision/time-out/off-road % over the validation vehicle counts, success % per count, `wall_train_s` |
 //! | `pi1/`, `pi2/`, … | the policy at the end of each stage (a full checkpoint, usable with `eval --policy`), with the stage's `task.toml` and the run's `experiment.toml` |
-//! | `checkpoint/` | the latest resumable checkpoint and `run_state.json` |
+//! | `checkpoint/` | the latest resumable checkpoint and `run_state.json` (assembled in `checkpoint.tmp/` and swapped in by renames, so a crash leaves a complete one; see `save_run_checkpoint`) |
 //! | `summary.json` | [`RunSummary`] |
 //!
 //! Columns whose names start with `wall_` depend on the machine; every other column is a
