@@ -114,9 +114,19 @@ pub fn report_markdown(o: &ReproduceOutcome) -> Result<String, ExperimentError> 
     let _ = writeln!(
         s,
         "Written by `cppo reproduce{}` (settings in `reproduce.toml`) on a machine with {cores} \
-         CPU threads; {} seed(s) per method; the whole run took {} (h:mm:ss).{}\n",
+         CPU threads; {} seed(s) per method; {} took {} (h:mm:ss).{}\n",
         if o.quick { " --quick" } else { "" },
         k,
+        match o
+            .methods
+            .iter()
+            .flat_map(|m| &m.runs)
+            .filter(|r| r.reused)
+            .count()
+        {
+            0 => "the whole run".to_string(),
+            n => format!("this invocation, which reused {n} finished training run(s),"),
+        },
         format_hms(o.wall_seconds),
         if o.quick {
             " **Quick mode: tiny training budgets for CI; these numbers say nothing about the method.**"
@@ -150,8 +160,10 @@ pub fn report_markdown(o: &ReproduceOutcome) -> Result<String, ExperimentError> 
     let _ = writeln!(s, "## Table II: training time\n");
     let _ = writeln!(
         s,
-        "Training wall-clock time (rollouts, updates, logging, checkpoints; validation excluded){}.\n",
-        if k > 1 { ", mean over seeds (min–max)" } else { "" }
+        "Training wall-clock time (rollouts, updates, logging, checkpoints; validation excluded){}; \
+         episodes and environment steps{}.\n",
+        if k > 1 { ", mean over seeds (min–max)" } else { "" },
+        if k > 1 { " are means over seeds" } else { " of the run" }
     );
     let _ = writeln!(
         s,
@@ -159,16 +171,28 @@ pub fn report_markdown(o: &ReproduceOutcome) -> Result<String, ExperimentError> 
     );
     let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
     for m in &o.methods {
-        let first = &m.runs[0].summary;
+        let n = m.runs.len().max(1) as f64;
+        let episodes = m
+            .runs
+            .iter()
+            .map(|r| r.summary.episodes as f64)
+            .sum::<f64>()
+            / n;
+        let steps = m
+            .runs
+            .iter()
+            .map(|r| r.summary.env_steps as f64)
+            .sum::<f64>()
+            / n;
         let _ = writeln!(
             s,
-            "| {} | {} | {:.1}{} | {} | {} | {} |",
+            "| {} | {} | {:.1}{} | {:.0} | {:.0} | {} |",
             m.method.paper_label(),
             format_hms(m.mean_train_seconds()),
             m.mean_train_seconds(),
             seconds_range(m),
-            first.episodes,
-            first.env_steps,
+            episodes,
+            steps,
             format_hms(paper_train_seconds(m.method))
         );
     }

@@ -189,6 +189,8 @@ pub struct SeedRun {
     pub summary: RunSummary,
     /// Evaluation of its final policy.
     pub eval: EvalReport,
+    /// Whether the run was already finished in the output directory and was reused.
+    pub reused: bool,
 }
 
 /// All seeds of one method.
@@ -332,6 +334,7 @@ pub fn reproduce(
                 method.name(),
                 dir.display()
             ));
+            let reused = dir.join(SUMMARY_FILE).exists();
             let summary = run_or_reuse(&run_cfg, &dir, opts.progress)?;
             log(format!(
                 "{} seed {seed}: {:.1} s of training, {} episodes, {} steps",
@@ -353,6 +356,7 @@ pub fn reproduce(
                 dir,
                 summary,
                 eval,
+                reused,
             });
         }
         let pooled = pool_reports(&runs.iter().map(|r| r.eval.clone()).collect::<Vec<_>>());
