@@ -106,6 +106,25 @@ pub fn load_policy(dir: &Path, task: &TaskConfig) -> Result<Policy, ExperimentEr
             "not a policy directory (expected `rule`, `random` or a directory with checkpoint.json)",
         ));
     }
+    if !dir.join(cppo_ppo::checkpoint::META_FILE).exists()
+        && dir.join(crate::training_run::EXPERIMENT_FILE).exists()
+    {
+        let last = std::fs::read_dir(dir)
+            .map_err(ExperimentError::io(dir))?
+            .filter_map(|e| e.ok()?.file_name().into_string().ok())
+            .filter(|n| n.starts_with("pi") && n[2..].parse::<u32>().is_ok())
+            .max_by_key(|n| n[2..].parse::<u32>().unwrap_or(0));
+        return Err(ExperimentError::config(
+            dir.display().to_string(),
+            match last {
+                Some(pi) => format!(
+                    "is a training run directory, not a policy; its last stage's policy is {}",
+                    dir.join(pi).display()
+                ),
+                None => "is a training run directory without a saved policy yet".to_string(),
+            },
+        ));
+    }
     let policy = Policy::load(dir)?;
     let env =
         TaskVecEnv::new(task, 1).map_err(|e| ExperimentError::config("task", e.to_string()))?;
@@ -423,6 +442,16 @@ mod tests {
         );
         let back: EvalReport = serde_json::from_str(&rep.to_json()).unwrap();
         assert_eq!(back, rep);
+    }
+
+    #[test]
+    fn a_run_directory_points_to_its_policy() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join(crate::training_run::EXPERIMENT_FILE), "").unwrap();
+        std::fs::create_dir(dir.path().join("pi1")).unwrap();
+        std::fs::create_dir(dir.path().join("pi3")).unwrap();
+        let err = load_policy(dir.path(), &TaskConfig::default()).unwrap_err();
+        assert!(err.is_input() && err.to_string().contains("pi3"), "{err}");
     }
 
     #[test]
