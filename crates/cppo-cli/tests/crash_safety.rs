@@ -70,6 +70,13 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
+/// Removes the scratch folder of a passed test's run directory `run` (`.../NAME/run`).
+fn remove_scratch(run: &Path) {
+    if let Some(dir) = run.parent() {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
 /// The config file, written once.
 fn config_file() -> &'static Path {
     static PATH: OnceLock<PathBuf> = OnceLock::new();
@@ -251,6 +258,7 @@ fn sigkill_at_random_moments_then_resume_matches_an_uninterrupted_run() {
     assert!(!kills.is_empty(), "no kill landed (runs too short)");
     assert_same_run(base, &dir);
     eprintln!("SIGKILL after {kills:?}");
+    remove_scratch(&dir);
 }
 
 #[test]
@@ -283,6 +291,8 @@ fn same_config_and_seed_give_identical_bytes_on_one_and_two_threads() {
         std::fs::read(base.join("checkpoint/model.safetensors")).unwrap(),
         std::fs::read(other.join("checkpoint/model.safetensors")).unwrap()
     );
+    remove_scratch(&one);
+    remove_scratch(&other);
 }
 
 /// Reads every file of a checkpoint directory.
@@ -370,6 +380,8 @@ fn a_non_finite_update_stops_training_names_the_update_and_keeps_the_last_checkp
     .unwrap();
     assert_one_line_error(&out, 1, &["update 1", "non-finite"]);
     assert!(!run.join("checkpoint").exists());
+    remove_scratch(&dir);
+    remove_scratch(&run);
 }
 
 fn copy_dir(from: &Path, to: &Path) {
@@ -441,4 +453,5 @@ fn regression_kill_during_a_checkpoint_write_left_an_unresumable_run() {
         assert_same_run(base, &run);
         assert!(!run.join("checkpoint.tmp").exists() && !run.join("checkpoint.old").exists());
     }
+    let _ = std::fs::remove_dir_all(&root);
 }
