@@ -226,6 +226,15 @@ impl Default for EgoConfig {
     }
 }
 
+/// A duration in seconds where `null` (JSON's spelling of infinity) means never.
+fn seconds_or_never<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+}
+
+/// Default of [`TrafficConfig::tow_crashed_after_s`] (s): long enough that the crash is seen
+/// (the vehicles stop, the ego must not drive into them), short next to a 30 s episode.
+pub const DEFAULT_TOW_CRASHED_AFTER_S: f64 = 3.0;
+
 /// Surrounding (IDM/MOBIL) traffic.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -246,6 +255,13 @@ pub struct TrafficConfig {
     pub min_spacing_m: f64,
     /// Range of the IDM velocity exponent δ (highway-env's randomize_behavior). Default [3.5, 4.5].
     pub delta_range: [f64; 2],
+    /// Surrounding vehicles that crashed into each other are towed away (removed) this many
+    /// seconds after the crash (s). highway-env keeps wrecks until the episode ends, and at
+    /// N_sv ≥ 5 a wreck in the box then blocks every route through it: the ego can only time
+    /// out, whatever it does. `inf` (the `highway_env` preset) keeps wrecks; JSON, which has
+    /// no infinity, writes it as `null`. Default 3.
+    #[serde(deserialize_with = "seconds_or_never")]
+    pub tow_crashed_after_s: f64,
 }
 
 impl Default for TrafficConfig {
@@ -257,6 +273,7 @@ impl Default for TrafficConfig {
             arrival_offset_range_s: [-3.0, 3.0],
             min_spacing_m: 15.0,
             delta_range: [3.5, 4.5],
+            tow_crashed_after_s: DEFAULT_TOW_CRASHED_AFTER_S,
         }
     }
 }
@@ -458,10 +475,12 @@ impl TaskConfig {
         c
     }
 
-    /// highway-env's own intersection reward on the CPPO scenario.
+    /// highway-env's own intersection reward on the CPPO scenario, wrecks kept as
+    /// highway-env keeps them.
     pub fn highway_env() -> TaskConfig {
         let mut c = TaskConfig::default();
         c.reward.kind = RewardKind::HighwayEnv;
+        c.traffic.tow_crashed_after_s = f64::INFINITY;
         c
     }
 
@@ -643,6 +662,13 @@ impl TaskConfig {
             ));
         }
         check_range("traffic.delta_range", t.delta_range, 0.5, 20.0)?;
+        if t.tow_crashed_after_s.is_nan() || t.tow_crashed_after_s < 0.0 {
+            return Err(ConfigError::invalid(
+                "traffic.tow_crashed_after_s",
+                "a number of seconds >= 0 (inf keeps wrecks)",
+                t.tow_crashed_after_s,
+            ));
+        }
 
         let o = &self.observation;
         if !(1..=64).contains(&o.vehicles_count) {
@@ -703,6 +729,15 @@ mod tests {
     }
 
     #[test]
+    fn presets_round_trip_through_json() {
+        // The task is stored in checkpoint.json; `inf` must survive JSON's lack of infinity.
+        for c in [TaskConfig::default(), TaskConfig::highway_env()] {
+            let json = serde_json::to_string(&c).unwrap();
+            assert_eq!(serde_json::from_str::<TaskConfig>(&json).unwrap(), c);
+        }
+    }
+
+    #[test]
     fn counts_and_lane_choices_parse_both_forms() {
         let c = TaskConfig::from_toml_str(
             "[traffic]\nvehicles = { min = 0, max = 6 }\n[ego]\nstart_lane = 1\ngoal_lane = \"random\"\n",
@@ -739,6 +774,10 @@ mod tests {
             ("[reward]\ncollision = -1.0\n", "reward.collision"),
             ("[ego]\nmax_steering_deg = nan\n", "ego.max_steering_deg"),
             ("[ego]\ngoal_exits = []\n", "ego.goal_exits"),
+            (
+                "[traffic]\ntow_crashed_after_s = -1.0\n",
+                "traffic.tow_crashed_after_s",
+            ),
         ];
         for (text, field) in cases {
             let msg = TaskConfig::from_toml_str(text, "c.toml")

@@ -7,8 +7,9 @@
 //! One step: the meta-action is applied to the ego, the world advances
 //! `simulation_frequency / policy_frequency` frames (cppo-sim's frame step with corrected
 //! highway-env behaviour), N_car is updated, the outcome is checked (collision, then
-//! success, then off-road, then time-out), the reward terms are computed, vehicles that
-//! left the map are removed and the observation is written.
+//! success, then off-road, then time-out), the reward terms are computed, surrounding
+//! vehicles wrecked for `traffic.tow_crashed_after_s` are towed away, vehicles that left the
+//! map are removed and the observation is written.
 
 use crate::config::{ConfigError, Exit, TaskConfig};
 use crate::observation::{Goal, ObservationBuilder, ObservationSpec, ObservedVehicle};
@@ -77,6 +78,8 @@ pub struct TaskEnv {
     scenario: Scenario,
     observed: Vec<ObservedVehicle>,
     removed: Vec<u32>,
+    /// Time of the frame at which vehicle `id` crashed (s), NaN while it has not; indexed by id.
+    crash_time_s: Vec<f64>,
     /// Fixed N_sv for the next resets (evaluation); `None` = the config's count.
     vehicles_override: Option<u32>,
     goal: Goal,
@@ -131,6 +134,7 @@ impl TaskEnv {
             scenario: Scenario::default(),
             observed: Vec::with_capacity(32),
             removed: Vec::with_capacity(32),
+            crash_time_s: Vec::with_capacity(32),
             vehicles_override: None,
             goal: Goal {
                 exit: Exit::West,
@@ -215,6 +219,9 @@ impl TaskEnv {
             &mut self.scenario,
         );
         self.build_world();
+        self.crash_time_s.clear();
+        self.crash_time_s
+            .resize(self.scenario.vehicles.len() + 1, f64::NAN);
         self.n_car = self.count_central();
         self.steps = 0;
         self.running = true;
@@ -370,12 +377,21 @@ impl TaskEnv {
         let frames = u64::from(self.cfg.simulation.frames_per_action());
         let step_start_s = self.world.clock.time_s;
         let dt = 1.0 / f64::from(self.cfg.simulation.simulation_frequency_hz);
+        let crash_time_s = &mut self.crash_time_s;
         self.world
             .policy_step_with(Some(meta), |vehicles, clock, _| {
                 // clock.time_s jumps by a whole decision at the start of the step; report the
                 // time of each frame instead.
                 let k = (clock.env_steps - 1) % frames + 1;
-                on_frame(vehicles, step_start_s + k as f64 * dt)
+                let time_s = step_start_s + k as f64 * dt;
+                for v in vehicles.iter().filter(|v| v.crashed) {
+                    if let Some(t) = crash_time_s.get_mut(v.id as usize) {
+                        if t.is_nan() {
+                            *t = time_s;
+                        }
+                    }
+                }
+                on_frame(vehicles, time_s)
             });
         self.steps += 1;
         let n_central_now = self.count_central();
@@ -407,6 +423,7 @@ impl TaskEnv {
         let ego_speed_mps = ego.speed;
         let terms = reward(&self.cfg.reward, &inputs);
         self.removed.clear();
+        self.tow_wrecks();
         self.world.remove_leaving_vehicles(&mut self.removed);
         self.observe(obs);
         let truncated = outcome == Some(Outcome::Timeout);
@@ -425,6 +442,35 @@ impl TaskEnv {
             time_s: self.world.clock.time_s,
             ego_speed_mps,
         })
+    }
+
+    /// Remove the surrounding vehicles that crashed at least `traffic.tow_crashed_after_s`
+    /// ago (the ego is never removed: its crash ends the episode).
+    fn tow_wrecks(&mut self) {
+        let after_s = self.cfg.traffic.tow_crashed_after_s;
+        if !after_s.is_finite() {
+            return;
+        }
+        // Frame times are sums of 1/15 s; the tolerance keeps "3 s after" from missing by an ulp.
+        let due_before_s = self.world.clock.time_s - after_s + 1e-9;
+        let crash_time_s = &self.crash_time_s;
+        let removed = &mut self.removed;
+        self.world.vehicles.retain(|v| {
+            let towed = v.id != EGO_ID
+                && crash_time_s
+                    .get(v.id as usize)
+                    .is_some_and(|&t| t <= due_before_s);
+            if towed {
+                removed.push(v.id);
+            }
+            !towed
+        });
+    }
+
+    /// Vehicles removed at the end of the last step (towed wrecks, then vehicles that left
+    /// the map), by id.
+    pub fn removed_last_step(&self) -> &[u32] {
+        &self.removed
     }
 
     /// Write the observation of the current state.
@@ -526,5 +572,78 @@ mod tests {
             assert_eq!(env.world().vehicles.len(), n as usize + 1);
             assert_eq!(env.world().vehicles.last().unwrap().id, EGO_ID);
         }
+    }
+
+    /// The first seed (from 0) at which two surrounding vehicles crash into each other while
+    /// the ego brakes to a stop before the box, with the time of that crash.
+    fn seed_with_a_wreck(env: &mut TaskEnv) -> (u64, f64) {
+        let mut obs = vec![0.0; env.obs_dim()];
+        for seed in 0..400 {
+            env.reset(seed, &mut obs).unwrap();
+            while env.is_running() {
+                env.step(4, &mut obs).unwrap();
+                if env
+                    .world()
+                    .vehicles
+                    .iter()
+                    .any(|v| v.id != EGO_ID && v.crashed)
+                {
+                    if !env.ego().crashed {
+                        let t = env.crash_time_s.iter().copied().fold(f64::NAN, f64::min);
+                        return (seed, t);
+                    }
+                    break;
+                }
+            }
+        }
+        panic!("no surrounding-vehicle crash in 400 seeds at N_sv 8");
+    }
+
+    #[test]
+    fn wrecked_surrounding_vehicles_are_towed_after_the_configured_time() {
+        let mut cfg = TaskConfig::default();
+        cfg.traffic.vehicles = crate::config::CountRange::Fixed(8);
+        let mut env = TaskEnv::new(cfg.clone()).unwrap();
+        let (seed, crash_s) = seed_with_a_wreck(&mut env);
+        assert!(crash_s.is_finite());
+        let after_s = cfg.traffic.tow_crashed_after_s;
+        let step_s = 1.0 / f64::from(cfg.simulation.policy_frequency_hz);
+        let mut obs = vec![0.0; env.obs_dim()];
+        env.reset(seed, &mut obs).unwrap();
+        let mut towed = 0;
+        while env.is_running() {
+            env.step(4, &mut obs).unwrap();
+            let t = env.world().clock.time_s;
+            for &id in env.removed_last_step() {
+                let crashed_s = env.crash_time_s[id as usize];
+                if crashed_s.is_nan() {
+                    continue; // left the map
+                }
+                towed += 1;
+                assert!(
+                    t >= crashed_s + after_s - 1e-9 && t < crashed_s + after_s + step_s + 1e-9,
+                    "vehicle {id} crashed at {crashed_s} s, towed at {t} s"
+                );
+            }
+            // Every wreck still present is younger than the tow time.
+            for v in env.world().vehicles.iter().filter(|v| v.crashed) {
+                assert!(t < env.crash_time_s[v.id as usize] + after_s - 1e-9);
+            }
+            assert!(!env.removed_last_step().contains(&EGO_ID));
+        }
+        assert!(towed >= 2, "both vehicles of the first wreck are towed");
+
+        // With `inf` the same wreck stays until the episode ends.
+        cfg.traffic.tow_crashed_after_s = f64::INFINITY;
+        let mut keep = TaskEnv::new(cfg).unwrap();
+        keep.reset(seed, &mut obs).unwrap();
+        let mut last_wrecks = 0;
+        while keep.is_running() {
+            keep.step(4, &mut obs).unwrap();
+            let wrecks = keep.world().vehicles.iter().filter(|v| v.crashed).count();
+            assert!(wrecks >= last_wrecks, "a wreck disappeared");
+            last_wrecks = wrecks;
+        }
+        assert!(last_wrecks >= 2);
     }
 }

@@ -182,9 +182,12 @@ fn play(env: &mut TaskEnv, seed: u64, actions: &[u8]) -> Result<Vec<String>, Str
             .vehicles
             .iter()
             .map(|v| {
+                // A vehicle may leave the world on an exit or as a towed wreck.
                 (
                     v.id,
-                    env.world().network.is_exit_lane(v.lane_index) || is_entering_exit(env, v),
+                    env.world().network.is_exit_lane(v.lane_index)
+                        || is_entering_exit(env, v)
+                        || v.crashed,
                 )
             })
             .collect();
@@ -207,7 +210,9 @@ fn play(env: &mut TaskEnv, seed: u64, actions: &[u8]) -> Result<Vec<String>, Str
                     return Err(format!("step {k}: the ego was removed"));
                 }
                 if !near_exit {
-                    return Err(format!("step {k}: vehicle {id} removed away from an exit"));
+                    return Err(format!(
+                        "step {k}: vehicle {id} removed away from an exit and not wrecked"
+                    ));
                 }
                 gone.insert(id);
             }
