@@ -49,6 +49,67 @@ fn eval_prints_json_rows_that_sum_to_100() {
 }
 
 #[test]
+fn eval_failures_replay_with_render_to_the_same_outcome() {
+    let o = cppo(&[
+        "eval",
+        "--policy",
+        "random",
+        "--vehicles",
+        "3",
+        "--episodes",
+        "8",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let failures = v["failures"].as_array().unwrap();
+    let row = &v["rows"][0];
+    let failed_pct = 100.0 - row["success"].as_f64().unwrap();
+    assert!((failures.len() as f64 * 100.0 / 8.0 - failed_pct).abs() < 1e-9);
+    let first = failures
+        .first()
+        .expect("random actions fail some of 8 episodes");
+    let seed = first["seed"].as_u64().unwrap().to_string();
+    let outcome = first["outcome"].as_str().unwrap();
+    let dir = temp_dir("failure-replay");
+    let png = dir.join("f.png");
+    let r = cppo(&[
+        "render",
+        "--policy",
+        "random",
+        "--vehicles",
+        "3",
+        "--seed",
+        &seed,
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let said = format!("{}{}", String::from_utf8_lossy(&r.stdout), stderr(&r));
+    assert!(
+        said.contains(&format!("({outcome})")),
+        "{said} vs {outcome}"
+    );
+    // The Markdown listing names the same command.
+    let md = cppo(&[
+        "eval",
+        "--policy",
+        "random",
+        "--vehicles",
+        "3",
+        "--episodes",
+        "8",
+        "--failures",
+    ]);
+    let text = String::from_utf8_lossy(&md.stdout);
+    assert!(
+        text.contains(&format!("--vehicles 3 --seed {seed}")),
+        "{text}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
 fn bad_input_is_a_one_line_error_with_status_2() {
     let dir = temp_dir("bad");
     let bad_cfg = dir.join("bad.toml");

@@ -224,6 +224,25 @@ pub struct EvalReport {
     pub seed: u64,
     /// One row per vehicle count, in the order asked.
     pub rows: Vec<EvalRow>,
+    /// Every episode that did not end in success, in row then episode order: each can be
+    /// replayed with `cppo render --policy ... --vehicles N_SV --seed SEED`.
+    #[serde(default)]
+    pub failures: Vec<EpisodeFailure>,
+}
+
+/// An evaluation episode that did not end in success.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeFailure {
+    /// Surrounding vehicles N_sv.
+    pub n_sv: u32,
+    /// Episode number within its row (0-based).
+    pub episode: usize,
+    /// The seed the episode was reset with (`cppo render --seed`).
+    pub seed: u64,
+    /// `collision`, `timeout` or `offroad`.
+    pub outcome: Outcome,
+    /// Episode time at the end (s).
+    pub time_s: f64,
 }
 
 /// CSV header of [`EvalReport::to_csv`].
@@ -289,6 +308,25 @@ impl EvalReport {
         s
     }
 
+    /// The failed episodes as a Markdown list, each with the command that renders it.
+    pub fn failures_markdown(&self, policy_arg: &str) -> String {
+        let mut s = String::new();
+        let _ = writeln!(s, "{} failed episodes:\n", self.failures.len());
+        for f in &self.failures {
+            let _ = writeln!(
+                s,
+                "- N_sv {} episode {}: {} at {:.1} s — `cppo render --policy {policy_arg} --vehicles {} --seed {} --out failure.gif`",
+                f.n_sv,
+                f.episode,
+                f.outcome.name(),
+                f.time_s,
+                f.n_sv,
+                f.seed
+            );
+        }
+        s
+    }
+
     /// Pretty JSON.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("an EvalReport always serializes")
@@ -330,6 +368,7 @@ pub fn evaluate_with<D: Driver>(
     let env =
         TaskEnv::new(task.clone()).map_err(|e| ExperimentError::config("task", e.to_string()))?;
     let mut rows = Vec::with_capacity(vehicles.len());
+    let mut failures = Vec::new();
     for &n in vehicles {
         let eps = evaluate(&env, &make_driver, Some(n), episodes, seed)
             .map_err(|e| ExperimentError::Env(e.to_string()))?;
@@ -337,11 +376,24 @@ pub fn evaluate_with<D: Driver>(
             n,
             &OutcomeSummary::from_episodes(&eps),
         ));
+        failures.extend(
+            eps.iter()
+                .enumerate()
+                .filter(|(_, e)| e.outcome != Outcome::Success)
+                .map(|(k, e)| EpisodeFailure {
+                    n_sv: n,
+                    episode: k,
+                    seed: e.seed,
+                    outcome: e.outcome,
+                    time_s: e.time_s,
+                }),
+        );
     }
     Ok(EvalReport {
         driver: label.to_string(),
         seed,
         rows,
+        failures,
     })
 }
 

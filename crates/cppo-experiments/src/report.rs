@@ -321,6 +321,7 @@ pub fn report_markdown(o: &ReproduceOutcome) -> Result<String, ExperimentError> 
             driver: m.method.name().into(),
             seed: ev.seed,
             rows: m.pooled.clone(),
+            failures: Vec::new(),
         };
         let _ = writeln!(s, "### {}\n\n{}", m.method.paper_label(), rep.to_markdown());
     }

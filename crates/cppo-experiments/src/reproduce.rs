@@ -390,6 +390,7 @@ pub fn reproduce(
             driver: m.method.name().into(),
             seed: ev.seed,
             rows: m.pooled.clone(),
+            failures: Vec::new(),
         };
         csv.push_str(&rep.to_csv(false));
         md.push_str(&format!(

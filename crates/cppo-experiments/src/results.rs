@@ -125,6 +125,7 @@ mod tests {
             driver: "x".into(),
             seed: 0,
             rows: vec![EvalRow::from_summary(2, &s)],
+            failures: Vec::new(),
         }
     }
 

@@ -37,6 +37,10 @@ pub struct Args {
     /// Print CSV instead of the Markdown table.
     #[arg(long)]
     pub csv: bool,
+    /// After the table, list every failed episode with the `cppo render` command that
+    /// replays it (the JSON always holds them).
+    #[arg(long)]
+    pub failures: bool,
     /// Also write eval.md, eval.csv and eval.json into this directory.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -78,6 +82,10 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             report.driver, args.episodes, args.seed
         );
         print!("{}", report.to_markdown());
+        if args.failures {
+            println!();
+            print!("{}", report.failures_markdown(&args.policy));
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
