@@ -650,11 +650,16 @@ fn checkpoint_corrupt_or_empty_json() {
     assert_bad_input(&strs(&eval_args(&p)), &["checkpoint.json", "corrupt"]);
     std::fs::write(&meta, "").unwrap();
     assert_bad_input(&strs(&eval_args(&p)), &["checkpoint.json", "corrupt"]);
-    std::fs::write(
-        &meta,
-        original.replace("\"obs_dim\": 68", "\"obs_dim\": \"68\""),
-    )
-    .unwrap();
+    let meta_json: serde_json::Value = serde_json::from_str(&original).unwrap();
+    let obs_dim = meta_json["obs_dim"]
+        .as_u64()
+        .expect("checkpoint.json has obs_dim");
+    let quoted = original.replace(
+        &format!("\"obs_dim\": {obs_dim}"),
+        &format!("\"obs_dim\": \"{obs_dim}\""),
+    );
+    assert_ne!(quoted, original);
+    std::fs::write(&meta, quoted).unwrap();
     assert_bad_input(&strs(&eval_args(&p)), &["checkpoint.json", "obs_dim"]);
     std::fs::write(
         &meta,

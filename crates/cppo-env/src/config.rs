@@ -150,10 +150,10 @@ pub struct SimulationConfig {
     /// Physics frequency (Hz). Default 15, as highway-env and the paper.
     pub simulation_frequency_hz: u32,
     /// Decision frequency of the ego (Hz); must divide the simulation frequency.
-    /// Default 5: with the paper's discount 0.9 the effective horizon is 1/(1−γ) = 10
-    /// decisions = 2 s, long enough to see a collision coming and brake (a 4.5 m/s speed
-    /// step takes 0.6 s), and one decision every 0.2 s (1.8 m at 9 m/s) is fine enough to
-    /// time a gap; highway-env's 1 Hz lets the ego travel 9 m blind between decisions.
+    /// Default 1, as highway-env's intersection: with the paper's discount 0.9 per decision
+    /// the effective horizon 1/(1−γ) = 10 decisions is then ~10 s, long enough to see that
+    /// waiting for a gap pays; at 5 Hz it is 2 s, and trained policies never learned to
+    /// yield (docs/EXPERIMENTS.md). The vehicle dynamics still run at 15 Hz.
     pub policy_frequency_hz: u32,
     /// Episode time limit (s); reaching it is a time-out. Default 30: a left turn from the
     /// farthest start is about 110 m, 12 s at 9 m/s, and the traffic is timed to meet the
@@ -165,7 +165,7 @@ impl Default for SimulationConfig {
     fn default() -> Self {
         SimulationConfig {
             simulation_frequency_hz: 15,
-            policy_frequency_hz: 5,
+            policy_frequency_hz: 1,
             duration_s: 30.0,
         }
     }
@@ -199,7 +199,9 @@ pub struct EgoConfig {
     pub goal_exits: Vec<Exit>,
     /// Goal lane on the exit road. Default "random".
     pub goal_lane: LaneChoice,
-    /// Whether success requires the goal lane (otherwise any lane of the goal exit). Default true.
+    /// Whether success requires the goal lane (otherwise any lane of the goal exit). Default
+    /// false: the paper's goal is a zone of an exit, and with the lane required greedy
+    /// policies drove along the exit road without ever changing lanes (docs/EXPERIMENTS.md).
     pub require_goal_lane: bool,
     /// Acceleration bound of the ego (m/s²). Default 8 (the paper).
     pub max_accel_mps2: f64,
@@ -218,7 +220,7 @@ impl Default for EgoConfig {
             start_speed_range_mps: [6.0, 9.0],
             goal_exits: Exit::ALL.to_vec(),
             goal_lane: LaneChoice::RANDOM,
-            require_goal_lane: true,
+            require_goal_lane: false,
             max_accel_mps2: 8.0,
             max_steering_deg: 45.0,
             target_speeds_mps: vec![0.0, 4.5, 9.0],
@@ -290,7 +292,13 @@ pub struct ObservationConfig {
     pub relative: bool,
     /// Append the goal (one-hot exit, one-hot lane) after the matrix. Default true.
     pub goal_features: bool,
-    /// Position normalisation range (m): x, y are divided by it. Default 100.
+    /// Append the fraction of the episode's time left (1 → 0). The time-out and the success
+    /// reward's time term depend on the episode time, which the state matrix does not show;
+    /// with this feature the state is Markov again (Pardo et al., "Time Limits in
+    /// Reinforcement Learning", 2018), and trained policies time out less. Default true.
+    pub time_feature: bool,
+    /// Position normalisation range (m): x, y are divided by it. Default 50: lanes 4 m apart
+    /// differ by 0.08 (values beyond 50 m are clipped; the ego starts within 60 m of the box).
     pub position_range_m: f64,
     /// Velocity normalisation range (m/s). Default 20.
     pub velocity_range_mps: f64,
@@ -307,7 +315,8 @@ impl Default for ObservationConfig {
             presence: true,
             relative: true,
             goal_features: true,
-            position_range_m: 100.0,
+            time_feature: true,
+            position_range_m: 50.0,
             velocity_range_mps: 20.0,
             clip: true,
             perception_distance_m: 200.0,
@@ -339,25 +348,25 @@ pub struct RewardConfig {
     pub success_per_s: f64,
     /// Lower bound of r_succ. Default 0.5.
     pub success_min: f64,
-    /// r_colli base penalty (positive number, subtracted). Default 1.0.
+    /// r_colli base penalty (positive number, subtracted). Default 2.0.
     pub collision: f64,
-    /// r_colli increase per m/s of ego speed at the collision. Default 0.1.
+    /// r_colli increase per m/s of ego speed at the collision. Default 1.0.
     pub collision_per_mps: f64,
-    /// r_colli increase per vehicle of N_car. Default 0.1.
+    /// r_colli increase per vehicle of N_car. Default 0.5.
     pub collision_per_car: f64,
-    /// r_TO penalty (subtracted). Default 0.5.
+    /// r_TO penalty (subtracted). Default 1.0.
     pub timeout: f64,
-    /// r_OfR penalty (subtracted). Default 1.0.
+    /// r_OfR penalty (subtracted). Default 5.0.
     pub offroad: f64,
-    /// r_LC penalty per lane-change action (subtracted). Default 0.02.
+    /// r_LC penalty per lane-change action (subtracted). Default 0.
     pub lane_change: f64,
-    /// r_l survival reward per decision. Default 0.01.
+    /// r_l survival reward per decision. Default 0.
     pub survival: f64,
     /// Density-dependent speed term weight per decision. Default 0.05.
     pub speed: f64,
     /// Speed normalisation (m/s): the term uses v / this, clipped to [0, 1]. Default 9.
     pub speed_ref_mps: f64,
-    /// Vehicles in the central area at which the speed term changes sign. Default 3.
+    /// Vehicles in the central area at which the speed term changes sign. Default 6.
     pub dense_traffic_vehicles: f64,
     /// Half size of the central area used by N_car and the speed term, beyond the box
     /// edge (m). Default 10.
@@ -372,16 +381,16 @@ impl Default for RewardConfig {
             success_per_car: 0.1,
             success_per_s: 0.02,
             success_min: 0.5,
-            collision: 1.0,
-            collision_per_mps: 0.1,
-            collision_per_car: 0.1,
-            timeout: 0.5,
-            offroad: 1.0,
-            lane_change: 0.02,
-            survival: 0.01,
+            collision: 2.0,
+            collision_per_mps: 1.0,
+            collision_per_car: 0.5,
+            timeout: 1.0,
+            offroad: 5.0,
+            lane_change: 0.0,
+            survival: 0.0,
             speed: 0.05,
             speed_ref_mps: 9.0,
-            dense_traffic_vehicles: 3.0,
+            dense_traffic_vehicles: 6.0,
             central_area_margin_m: 10.0,
         }
     }

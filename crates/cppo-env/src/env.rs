@@ -490,7 +490,10 @@ impl TaskEnv {
             }
         }
         let ego = ego.expect("the ego is never removed");
-        self.observation.build(ego, &self.observed, self.goal, obs);
+        let time_left_fraction =
+            1.0 - f64::from(self.steps) / f64::from(self.cfg.simulation.max_policy_steps());
+        self.observation
+            .build(ego, &self.observed, self.goal, time_left_fraction, obs);
     }
 }
 

@@ -17,6 +17,8 @@
 //!                        not scaled); presence is 1 for a real row, 0 for padding
 //! obs[K·F ..]            with `goal_features`: one-hot goal exit [west, north, east], then
 //!                        one-hot goal lane id [0 .. lanes_per_direction)
+//! obs[last]              with `time_feature`: the fraction of the episode's time left,
+//!                        1 at the start, 0 at the time-out
 //! ```
 //!
 //! [`ObservationSpec`] is the same description as data; it is written as JSON beside every
@@ -94,11 +96,12 @@ impl ObservationBuilder {
     }
 
     fn goal_dim(&self) -> usize {
-        if self.cfg.goal_features {
+        let goal = if self.cfg.goal_features {
             Exit::ALL.len() + self.lanes_per_direction
         } else {
             0
-        }
+        };
+        goal + self.cfg.time_feature as usize
     }
 
     pub fn spec(&self) -> ObservationSpec {
@@ -111,6 +114,9 @@ impl ObservationBuilder {
         if self.cfg.goal_features {
             extra.extend(["goal_exit_west", "goal_exit_north", "goal_exit_east"].map(String::from));
             extra.extend((0..self.lanes_per_direction).map(|k| format!("goal_lane_{k}")));
+        }
+        if self.cfg.time_feature {
+            extra.push("time_left_fraction".into());
         }
         ObservationSpec {
             dim: self.dim(),
@@ -133,12 +139,15 @@ impl ObservationBuilder {
         }
     }
 
-    /// Write the observation of `ego` among `others` into `out` (`out.len() == dim()`).
+    /// Write the observation of `ego` among `others` into `out` (`out.len() == dim()`);
+    /// `time_left_fraction` (1 at the start of the episode, 0 at its time-out) is used with
+    /// `time_feature` only.
     pub fn build(
         &mut self,
         ego: ObservedVehicle,
         others: &[ObservedVehicle],
         goal: Goal,
+        time_left_fraction: f64,
         out: &mut [f32],
     ) {
         debug_assert_eq!(out.len(), self.dim());
@@ -179,6 +188,9 @@ impl ObservationBuilder {
             out[base + goal.exit.ordinal()] = 1.0;
             let lane = (goal.lane as usize).min(self.lanes_per_direction - 1);
             out[base + Exit::ALL.len() + lane] = 1.0;
+        }
+        if c.time_feature {
+            out[out.len() - 1] = time_left_fraction.clamp(0.0, 1.0) as f32;
         }
     }
 
@@ -229,6 +241,8 @@ mod tests {
     fn rows_are_sorted_nearest_first_and_padded() {
         let cfg = ObservationConfig {
             vehicles_count: 4,
+            position_range_m: 100.0,
+            time_feature: false,
             ..ObservationConfig::default()
         };
         let mut b = ObservationBuilder::new(&cfg, 2);
@@ -243,6 +257,7 @@ mod tests {
                 exit: Exit::North,
                 lane: 1,
             },
+            0.25,
             &mut out,
         );
         // Ego row: presence, x, y absolute.
@@ -265,6 +280,8 @@ mod tests {
             presence: false,
             goal_features: false,
             relative: false,
+            position_range_m: 100.0,
+            time_feature: false,
             ..ObservationConfig::default()
         };
         let mut b = ObservationBuilder::new(&cfg, 2);
@@ -277,6 +294,7 @@ mod tests {
                 exit: Exit::West,
                 lane: 0,
             },
+            1.0,
             &mut out,
         );
         assert_eq!(out[2], 1.0, "vx 30/20 clipped");
@@ -286,5 +304,32 @@ mod tests {
             "250 m is beyond perception"
         );
         assert_eq!(b.spec().matrix_shape, [3, 6]);
+    }
+
+    #[test]
+    fn time_feature_is_the_last_value_and_clamped() {
+        let cfg = ObservationConfig {
+            vehicles_count: 2,
+            time_feature: true,
+            position_range_m: 100.0,
+            ..ObservationConfig::default()
+        };
+        let mut b = ObservationBuilder::new(&cfg, 2);
+        assert_eq!(b.dim(), 2 * 7 + 5 + 1);
+        assert_eq!(
+            b.spec().extra_features.last().map(String::as_str),
+            Some("time_left_fraction")
+        );
+        let mut out = vec![0.0; b.dim()];
+        let goal = Goal {
+            exit: Exit::East,
+            lane: 0,
+        };
+        for (left, want) in [(0.4, 0.4f32), (-0.5, 0.0), (1.5, 1.0)] {
+            b.build(veh(0.0, 0.0, 0.0, 1.0), &[], goal, left, &mut out);
+            assert_eq!(out[b.dim() - 1], want);
+        }
+        // The goal one-hot is unchanged by the extra column.
+        assert_eq!(&out[14..19], &[0.0, 0.0, 1.0, 1.0, 0.0]);
     }
 }

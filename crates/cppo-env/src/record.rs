@@ -169,7 +169,8 @@ mod tests {
         // Frame times advance by one simulation step.
         let dt = 1.0 / 15.0;
         assert!((rec.frames[1].time_s - dt).abs() < 1e-12);
-        assert!((rec.frames[frames_per_step].time_s - 0.2).abs() < 1e-9);
+        let decision_s = 1.0 / f64::from(env.config().simulation.policy_frequency_hz);
+        assert!((rec.frames[frames_per_step].time_s - decision_s).abs() < 1e-9);
         assert!(rec.frame_at_step(1).unwrap().ego().is_some());
     }
 }

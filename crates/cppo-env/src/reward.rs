@@ -9,15 +9,16 @@
 //! | term | formula | why |
 //! |---|---|---|
 //! | `success` r_succ | on success: max(success_min, success + success_per_car·N_car − success_per_s·T) [1.0, 0.1, 0.02, 0.5] | finishing sooner and in denser traffic pays more, as the paper's remark says; the floor keeps a slow success better than any failure |
-//! | `collision` r_colli | on collision: −(collision + collision_per_mps·v + collision_per_car·N_car) [1.0, 0.1, 0.1] | crashing fast, or in dense traffic, costs more: slow down when the box is busy |
-//! | `timeout` r_TO | on time-out: −timeout [0.5] | waiting forever is a failure, but milder than a crash |
-//! | `offroad` r_OfR | on leaving the road: −offroad [1.0] | |
-//! | `lane_change` r_LC | per LANE_LEFT / LANE_RIGHT decision: −lane_change [0.02] | discourages weaving, small enough not to forbid reaching the goal lane |
-//! | `survival` r_l | per decision that does not end in a failure: +survival [0.01] | |
-//! | `speed` | per decision: speed·ρ·clip(v / speed_ref, 0, 1), ρ = clip(1 − n / dense_traffic_vehicles, −1, 1) with n the vehicles now in the central area [0.05, 9 m/s, 3] | speed is rewarded on an empty box and penalised on a busy one |
+//! | `collision` r_colli | on collision: −(collision + collision_per_mps·v + collision_per_car·N_car) [2.0, 1.0, 0.5] | a crash at 9 m/s costs ~12, at walking pace ~3: far more than a delayed success, and braking pays even when the crash cannot be avoided |
+//! | `timeout` r_TO | on time-out: −timeout [1.0] | waiting forever is a failure, but milder than a crash |
+//! | `offroad` r_OfR | on leaving the road: −offroad [5.0] | leaving the road is as bad as a slow crash; at −1 trained policies still missed the early lane change a left turn from the kerb lane needs |
+//! | `lane_change` r_LC | per LANE_LEFT / LANE_RIGHT decision: −lane_change [0] | free: a left turn from the kerb lane needs one, and nothing should discourage it |
+//! | `survival` r_l | per decision that does not end in a failure: +survival [0] | off: it paid for waiting forever |
+//! | `speed` | per decision: speed·ρ·clip(v / speed_ref, 0, 1), ρ = clip(1 − n / dense_traffic_vehicles, −1, 1) with n the vehicles now in the central area [0.05, 9 m/s, 6] | speed is rewarded on an empty box and penalised only when it is crowded |
 //!
-//! With the paper's discount 0.9 only the next ~10 decisions matter, so the terminal
-//! terms are sized to dominate the per-decision ones (0.05 + 0.01 per decision at most).
+//! With the paper's discount 0.9 per decision (1 Hz decisions by default) only the next ~10
+//! decisions matter, so the terminal terms are sized to dominate the per-decision ones
+//! (0.05 per decision at most). docs/EXPERIMENTS.md gives the runs behind these weights.
 //!
 //! N_car is the largest number of surrounding vehicles seen inside the central area (the
 //! box enlarged by `central_area_margin_m`) so far in the episode.
@@ -210,9 +211,9 @@ mod tests {
         let cfg = RewardConfig::default();
         let mut x = inputs();
         assert!(reward(&cfg, &x).speed > 0.0);
-        x.n_central_now = 6;
+        x.n_central_now = (2.0 * cfg.dense_traffic_vehicles) as u32;
         assert!(reward(&cfg, &x).speed < 0.0);
-        x.n_central_now = 3;
+        x.n_central_now = cfg.dense_traffic_vehicles as u32;
         assert_eq!(reward(&cfg, &x).speed, 0.0);
     }
 

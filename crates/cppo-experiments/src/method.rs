@@ -31,8 +31,9 @@ pub enum Method {
 pub const STAGE1_EPISODES: u64 = 2_000;
 /// Episode at which stage 2 ends (the paper's Fig. 2).
 pub const STAGE2_END_EPISODE: u64 = 5_000;
-/// Episodes of stage 3.
-pub const STAGE3_EPISODES: u64 = 45_000;
+/// Episodes of stage 3: 100,000 episodes in all (about 1.8 M decisions, 2–3 minutes of CPPO
+/// training on 2 cores); half as many left N_sv = 6 two points lower (docs/EXPERIMENTS.md).
+pub const STAGE3_EPISODES: u64 = 95_000;
 /// Episodes into stage 3 after which ε drops from 0.2 to 0.15.
 pub const STAGE3_DECAY_AFTER_EPISODES: u64 = 10_000;
 
@@ -98,27 +99,6 @@ pub fn shared_ppo_config() -> PpoConfig {
     }
 }
 
-/// The task all methods train and are evaluated on (see docs/EXPERIMENTS.md for why each
-/// value): `TaskConfig::default()` with decisions at 1 Hz (γ = 0.9 then looks ~10 s ahead,
-/// enough to see that waiting for a gap pays), any lane of the goal exit counts as arrived,
-/// positions scaled by 50 m (lanes 4 m apart differ by 0.08 in the observation), and reward
-/// weights that make a crash (−(2 + 1·v + 0.5·N_car)) cost far more than a delayed success.
-pub fn cppo_task() -> TaskConfig {
-    let mut t = TaskConfig::default();
-    t.simulation.policy_frequency_hz = 1;
-    t.ego.require_goal_lane = false;
-    t.observation.position_range_m = 50.0;
-    let r = &mut t.reward;
-    r.survival = 0.0;
-    r.lane_change = 0.0;
-    r.timeout = 1.0;
-    r.collision = 2.0;
-    r.collision_per_mps = 1.0;
-    r.collision_per_car = 0.5;
-    r.dense_traffic_vehicles = 6.0;
-    t
-}
-
 /// The CPPO curriculum.
 pub fn cppo_config() -> ExperimentConfig {
     let stage3_traffic = CountRange::Range { min: 0, max: 6 };
@@ -126,7 +106,9 @@ pub fn cppo_config() -> ExperimentConfig {
         method: Method::Cppo.name().into(),
         seed: 0,
         checkpoint_every_updates: 25,
-        task: cppo_task(),
+        // The task defaults of cppo-env are the task the paper's methods are tuned on
+        // (`configs/task.toml`; why each value: docs/EXPERIMENTS.md).
+        task: TaskConfig::default(),
         ppo: shared_ppo_config(),
         curriculum: CurriculumConfig {
             carry_value_network: true,
