@@ -22,7 +22,7 @@ use crate::road::regulation::{
     enforce_road_rules, RegulationParams, RegulationParamsError, RegulationScratch,
 };
 use crate::vehicle::behavior::{ego_act, idm_act, NeighbourSearch, Others};
-use crate::vehicle::collision::{handle_collisions, is_colliding};
+use crate::vehicle::collision::{handle_collisions_with, CollisionRules};
 use crate::vehicle::controller::MetaAction;
 use crate::vehicle::kinematics;
 use crate::vehicle::{Vehicle, VehicleKind};
@@ -150,42 +150,14 @@ pub struct FrameReport {
     pub regulation_ran: bool,
 }
 
-/// `a.handle_collisions(b)` for the pair (i, j), with the corrected early-crash rule when
-/// the quirk is off: a push and a crash only when the bodies overlap now.
+/// `a.handle_collisions(b)` for the pair (i, j) under the world's collision quirks: with
+/// `collision_early_crash` off, a push and a crash only when the bodies overlap now.
 fn collide_pair(vehicles: &mut [Vehicle], i: usize, j: usize, dt: f64, quirks: &Quirks) {
-    if quirks.collision_early_crash {
-        handle_collisions(
-            vehicles,
-            i,
-            j,
-            dt,
-            quirks.collision_precheck_first_speed_only,
-        );
-        return;
-    }
-    let (left, right) = vehicles.split_at_mut(j);
-    let (a, b) = (&mut left[i], &mut right[0]);
-    if !(a.check_collisions || b.check_collisions) || !(a.collidable && b.collidable) {
-        return;
-    }
-    let result = is_colliding(a, b, dt, quirks.collision_precheck_first_speed_only);
-    if !result.intersecting {
-        return;
-    }
-    if a.solid && b.solid {
-        if let (true, Some(t)) = (result.will_intersect, result.translation) {
-            a.impact = Some(t * 0.5);
-            b.impact = Some(-t * 0.5);
-        }
-        a.crashed = true;
-        b.crashed = true;
-    }
-    if !a.solid {
-        a.hit = true;
-    }
-    if !b.solid {
-        b.hit = true;
-    }
+    let rules = CollisionRules {
+        precheck_first_speed_only: quirks.collision_precheck_first_speed_only,
+        early_crash: quirks.collision_early_crash,
+    };
+    handle_collisions_with(vehicles, i, j, dt, rules);
 }
 
 /// Every vehicle decides, in list order.
