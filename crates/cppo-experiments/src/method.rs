@@ -84,8 +84,10 @@ impl Method {
 /// γ = 0.9, 20 epochs, the paper's networks) plus our choices, measured in docs/EXPERIMENTS.md:
 /// 32 envs × 128 steps (batch 4,096) with minibatches of 1,024 (larger batches gave clearly
 /// better policies than 1,024 or 2,048 at the same episode budget), GAE λ = 0.95 and an entropy
-/// bonus of 0.1, without which the policy turns deterministic in stage 1 and never explores
-/// the waiting and lane-change manoeuvres the traffic stages need.
+/// bonus of 0.03: without one the policy turns deterministic in stage 1 and never explores the
+/// waiting and lane-change manoeuvres the traffic stages need; with 0.05 or 0.1 the greedy
+/// policy still missed the early lane change of a few kerb-lane left turns (99.2–99.3 % vs
+/// 100 % at N_sv = 0 over 3 seeds).
 pub fn shared_ppo_config() -> PpoConfig {
     PpoConfig {
         num_envs: 32,
@@ -94,7 +96,7 @@ pub fn shared_ppo_config() -> PpoConfig {
         epochs: 20,
         gamma: 0.9,
         gae_lambda: 0.95,
-        entropy_coef: 0.1,
+        entropy_coef: 0.03,
         ..PpoConfig::default()
     }
 }
