@@ -199,6 +199,11 @@ fn draw<DB: DrawingBackend>(
     }
 
     let marker_style = MARKER.stroke_width(layout.px_u32(1.5));
+    // A label within this fraction of the x range of the previous one goes a line lower, so
+    // that close switches (2,000 and 5,000 of 100,000 episodes) stay readable.
+    const CLOSE_LABEL_FRACTION: f64 = 0.12;
+    let mut label_row = 0.0;
+    let mut previous_label_at: Option<f64> = None;
     for (x, label) in &opts.vertical_markers {
         chart
             .draw_series(DashedLineSeries::new(
@@ -215,13 +220,20 @@ fn draw<DB: DrawingBackend>(
         } else {
             (-layout.px(6.0), HPos::Right)
         };
+        let at = fraction(*x, x0, x1);
+        label_row = match previous_label_at {
+            Some(p) if (at - p).abs() < CLOSE_LABEL_FRACTION => label_row + 1.0,
+            _ => 0.0,
+        };
+        previous_label_at = Some(at);
+        let dy = layout.px(6.0 + 18.0 * label_row);
         let font = layout
             .annotation_font()
             .color(&MARKER)
             .pos(Pos::new(anchor, VPos::Top));
         chart
             .draw_series(std::iter::once(
-                EmptyElement::at((*x, y1)) + Text::new(label.clone(), (dx, layout.px(6.0)), font),
+                EmptyElement::at((*x, y1)) + Text::new(label.clone(), (dx, dy), font),
             ))
             .map_err(draw_error)?;
     }
