@@ -68,10 +68,12 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut batch = BatchedEnv::new(&cfg, args.envs).map_err(|e| CliError::input(e.to_string()))?;
     batch.set_vehicle_count(Some(4));
     batch.reset(1);
-    let actions: Vec<u32> = (0..args.envs as u32).map(|i| i % 5).collect();
+    // The single-env action cycle in every copy, so that this row compares with those above.
+    let mut actions = vec![0u32; args.envs];
     let steps = (args.decisions / args.envs as u64).max(1);
     let start = Instant::now();
-    for _ in 0..steps {
+    for t in 0..steps {
+        actions.fill((t % 5) as u32);
         batch
             .step(&actions)
             .map_err(|e| CliError::runtime(e.to_string()))?;
