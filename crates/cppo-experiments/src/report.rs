@@ -57,7 +57,7 @@ fn settings(s: &mut String, cfg: &ExperimentConfig) {
     let _ = writeln!(
         s,
         "PPO: {} envs × {} steps per update (batch {}), minibatch {}, {} epochs, γ = {}, GAE λ = {}, \
-         actor / critic learning rates {} / {}, entropy coefficient {}, gradient-norm clip {:?}, \
+         actor / critic learning rates {} / {}, entropy coefficient {}, gradient-norm clip {}, \
          actor {:?} / critic {:?} hidden units ({:?}).",
         p.num_envs,
         p.rollout_steps,
@@ -69,7 +69,8 @@ fn settings(s: &mut String, cfg: &ExperimentConfig) {
         p.actor_lr,
         p.critic_lr,
         p.entropy_coef,
-        p.max_grad_norm,
+        p.max_grad_norm
+            .map_or_else(|| "none".to_string(), |n| n.to_string()),
         p.actor_hidden,
         p.critic_hidden,
         p.activation
@@ -77,7 +78,8 @@ fn settings(s: &mut String, cfg: &ExperimentConfig) {
     let r = &t.reward;
     let _ = writeln!(
         s,
-        "\nTask: decisions at {} Hz (simulation {} Hz), time-out {} s, goal lane required: {}. \
+        "\nTask: decisions at {} Hz (simulation {} Hz), time-out {} s, goal lane required: {}, \
+         wrecked surrounding vehicles towed after: {}, time-left feature: {}. \
          Reward: success {} + {}·N_car − {}·T (≥ {}), collision −({} + {}·v + {}·N_car), \
          time-out −{}, off-road −{}, lane change −{}, survival {}, speed {}·ρ·v/{} with \
          ρ = 1 − n/{}.",
@@ -85,6 +87,12 @@ fn settings(s: &mut String, cfg: &ExperimentConfig) {
         t.simulation.simulation_frequency_hz,
         t.simulation.duration_s,
         t.ego.require_goal_lane,
+        if t.traffic.tow_crashed_after_s.is_finite() {
+            format!("{} s", t.traffic.tow_crashed_after_s)
+        } else {
+            "never".to_string()
+        },
+        t.observation.time_feature,
         r.success,
         r.success_per_car,
         r.success_per_s,
