@@ -214,13 +214,13 @@ fn draw<DB: DrawingBackend>(
             ))
             .map_err(draw_error)?;
         // Labels near the right edge hang to the left of their line.
-        let right_side = fraction(*x, x0, x1) < 0.85;
+        let at = fraction(*x, x0, x1);
+        let right_side = at < 0.85;
         let (dx, anchor) = if right_side {
             (layout.px(6.0), HPos::Left)
         } else {
             (-layout.px(6.0), HPos::Right)
         };
-        let at = fraction(*x, x0, x1);
         label_row = match previous_label_at {
             Some(p) if (at - p).abs() < CLOSE_LABEL_FRACTION => label_row + 1.0,
             _ => 0.0,
