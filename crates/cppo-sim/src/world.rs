@@ -21,9 +21,9 @@ use crate::road::network::RoadNetwork;
 use crate::road::regulation::{
     enforce_road_rules, RegulationParams, RegulationParamsError, RegulationScratch,
 };
-use crate::vehicle::behavior::{ego_act, idm_act, NeighbourSearch, Others};
+use crate::vehicle::behavior::{idm_act, NeighbourSearch, Others};
 use crate::vehicle::collision::{handle_collisions_with, CollisionRules};
-use crate::vehicle::controller::MetaAction;
+use crate::vehicle::controller::{ego_act, MetaAction};
 use crate::vehicle::kinematics;
 use crate::vehicle::{Vehicle, VehicleKind};
 use serde::{Deserialize, Serialize};
@@ -584,7 +584,7 @@ mod tests {
             let mut ego = ego_on(&net, 0, "il1", "o1", 98.0, "o1");
             ego.route.clear();
             ego.route.push(ego.lane_index.to_route_entry());
-            crate::vehicle::behavior::ego_act(&mut ego, &net, None, &quirks);
+            ego_act(&mut ego, &net, None, &quirks);
             assert_eq!(
                 net.node_name(ego.target_lane_index.to),
                 want_to,

@@ -14,7 +14,7 @@ use crate::math::not_zero;
 use crate::quirks::Quirks;
 use crate::road::lane::{Lane, LaneGeometry};
 use crate::road::network::{LaneIndex, RoadNetwork};
-use crate::vehicle::controller::{follow_road, mdp_act, steering_control, MetaAction};
+use crate::vehicle::controller::{follow_road_checked, steering_control};
 use crate::vehicle::{IdmParams, Vehicle, VehicleKind};
 
 /// Margin (m) beyond the half lane width inside which another vehicle counts as being on
@@ -399,58 +399,6 @@ pub fn change_lane_policy(
     }
     if let Some(candidate) = chosen {
         me.target_lane_index = candidate;
-    }
-}
-
-/// Whether `follow_road` must be skipped because it would turn an exhausted route at the
-/// end of an exit lane into a U-turn (only when the quirk `uturn_after_exit` is off).
-pub fn route_ends_on_exit(v: &Vehicle, network: &RoadNetwork) -> bool {
-    let t = v.target_lane_index;
-    if !network.is_exit_lane(t) {
-        return false;
-    }
-    match v.route.as_slice() {
-        [] => true,
-        [only] => only.from == t.from && only.to == t.to,
-        _ => false,
-    }
-}
-
-/// `follow_road`, with the U-turn after an exit suppressed unless the quirk is on.
-pub fn follow_road_checked(v: &mut Vehicle, network: &RoadNetwork, quirks: &Quirks) {
-    if !quirks.uturn_after_exit && route_ends_on_exit(v, network) {
-        return;
-    }
-    follow_road(v, network);
-}
-
-/// The ego's `MDPVehicle.act(action)`, with the U-turn after an exit suppressed unless the
-/// quirk `uturn_after_exit` is on: when the route is exhausted at the end of an exit lane,
-/// the step onto the next road is undone and the steering recomputed for the exit lane (a
-/// lane-change meta-action given in that very frame is then dropped).
-pub fn ego_act(
-    v: &mut Vehicle,
-    network: &RoadNetwork,
-    action: Option<MetaAction>,
-    quirks: &Quirks,
-) {
-    let freeze = !quirks.uturn_after_exit
-        && route_ends_on_exit(v, network)
-        && network.lane(v.target_lane_index).after_end(v.position);
-    if !freeze {
-        mdp_act(v, network, action);
-        return;
-    }
-    let target = v.target_lane_index;
-    let head = v.route.first().copied();
-    mdp_act(v, network, action);
-    if v.target_lane_index.from != target.from || v.target_lane_index.to != target.to {
-        v.target_lane_index = target;
-        if let (Some(h), true) = (head, v.route.is_empty()) {
-            v.route.push(h);
-        }
-        let max_steer = v.params.max_steering_rad;
-        v.action.steering_rad = steering_control(v, network, target).clamp(-max_steer, max_steer);
     }
 }
 

@@ -1,12 +1,14 @@
 //! Lane-following control of highway-env's `ControlledVehicle` and `MDPVehicle`
 //! (`vehicle/controller.py`): the cascaded steering controller, the proportional speed
-//! controller, meta-actions, discrete target speeds, route planning and the
-//! constant-speed route prediction used by the regulation.
+//! controller, meta-actions, discrete target speeds, route planning, the ego's `act`
+//! (with the U-turn-after-exit guard, [`ego_act`]) and the constant-speed route prediction
+//! used by the regulation.
 //!
 //! Nothing here allocates: routes are edited in place and predictions are written into
 //! caller-provided buffers.
 
 use crate::math::{not_zero, wrap_to_pi, Vec2};
+use crate::quirks::Quirks;
 use crate::road::network::{LaneIndex, NodeId, RoadNetwork, RouteEntry};
 use crate::vehicle::kinematics::python_or;
 use crate::vehicle::{IdmParams, LowLevelAction, Vehicle, VehicleKind, VehicleParams};
@@ -235,6 +237,58 @@ pub fn mdp_act(v: &mut Vehicle, network: &RoadNetwork, action: Option<MetaAction
         v.target_speed = index_to_speed(&v.target_speeds, v.speed_index);
     }
     controlled_act(v, network, None);
+}
+
+/// Whether `follow_road` must be skipped because it would turn an exhausted route at the
+/// end of an exit lane into a U-turn (only when the quirk `uturn_after_exit` is off).
+pub fn route_ends_on_exit(v: &Vehicle, network: &RoadNetwork) -> bool {
+    let t = v.target_lane_index;
+    if !network.is_exit_lane(t) {
+        return false;
+    }
+    match v.route.as_slice() {
+        [] => true,
+        [only] => only.from == t.from && only.to == t.to,
+        _ => false,
+    }
+}
+
+/// `follow_road`, with the U-turn after an exit suppressed unless the quirk is on.
+pub fn follow_road_checked(v: &mut Vehicle, network: &RoadNetwork, quirks: &Quirks) {
+    if !quirks.uturn_after_exit && route_ends_on_exit(v, network) {
+        return;
+    }
+    follow_road(v, network);
+}
+
+/// The ego's `MDPVehicle.act(action)`, with the U-turn after an exit suppressed unless the
+/// quirk `uturn_after_exit` is on: when the route is exhausted at the end of an exit lane,
+/// the step onto the next road is undone and the steering recomputed for the exit lane (a
+/// lane-change meta-action given in that very frame is then dropped).
+pub fn ego_act(
+    v: &mut Vehicle,
+    network: &RoadNetwork,
+    action: Option<MetaAction>,
+    quirks: &Quirks,
+) {
+    let freeze = !quirks.uturn_after_exit
+        && route_ends_on_exit(v, network)
+        && network.lane(v.target_lane_index).after_end(v.position);
+    if !freeze {
+        mdp_act(v, network, action);
+        return;
+    }
+    let target = v.target_lane_index;
+    let head = v.route.first().copied();
+    mdp_act(v, network, action);
+    if v.target_lane_index.from != target.from || v.target_lane_index.to != target.to {
+        v.target_lane_index = target;
+        if let (Some(h), true) = (head, v.route.is_empty()) {
+            v.route.push(h);
+        }
+        let max_steer = v.params.max_steering_rad;
+        v.action.steering_rad = steering_control(v, network, target).clamp(-max_steer, max_steer);
+    }
 }
 
 /// `DiscreteMetaAction.get_available_actions` with lateral and longitudinal actions, as a
