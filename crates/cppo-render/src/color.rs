@@ -46,6 +46,19 @@ impl Rgba {
         )
     }
 
+    /// The colour drawn with coverage `a` (0–255) over the opaque `below`, in the integer
+    /// arithmetic of the text rasteriser (so that both give the same bytes).
+    pub fn blend_over(self, below: Rgba, a: u8) -> Rgba {
+        let a = a as u32;
+        let mix =
+            |top: u8, bottom: u8| ((top as u32 * a + bottom as u32 * (255 - a) + 127) / 255) as u8;
+        Rgba::rgb(
+            mix(self.r, below.r),
+            mix(self.g, below.g),
+            mix(self.b, below.b),
+        )
+    }
+
     /// `#rrggbb` (alpha left out; SVG gets it as an opacity attribute).
     pub fn hex(self) -> String {
         format!("#{:02x}{:02x}{:02x}", self.r, self.g, self.b)
@@ -74,10 +87,13 @@ pub const CRASHED: Rgba = Rgba::rgb(255, 100, 100);
 pub const OUTLINE: Rgba = Rgba::rgb(40, 40, 40);
 /// How much darker a vehicle's windshield band (the heading cue) is than its body.
 pub const WINDSHIELD_DARKEN: f32 = 0.55;
-/// The goal-lane highlight: ego green, translucent.
-pub const GOAL_BAND: Rgba = EGO.with_alpha(70);
-/// The semi-transparent car at the goal (the paper's Fig. 1).
-pub const GOAL_GHOST: Rgba = EGO.with_alpha(120);
+/// The goal: an orange no vehicle has (Okabe–Ito orange), so that it cannot be read as a
+/// second ego car.
+pub const GOAL: Rgba = Rgba::rgb(230, 159, 0);
+/// The goal-lane highlight: the goal colour, translucent.
+pub const GOAL_BAND: Rgba = GOAL.with_alpha(80);
+/// The flag pole at the goal and the goal band's outline.
+pub const GOAL_POLE: Rgba = Rgba::rgb(40, 40, 40);
 /// Overlay box fill and border, and all text.
 pub const OVERLAY_FILL: Rgba = Rgba::rgb(250, 250, 245);
 pub const OVERLAY_BORDER: Rgba = Rgba::rgb(60, 60, 60);
@@ -105,15 +121,20 @@ pub fn exact_frame_colors() -> Vec<Rgba> {
         OTHER.darker(TRAIL_DARKEN),
         CRASHED.darker(TRAIL_DARKEN),
         OUTLINE,
+        GOAL,
+        GOAL_POLE,
         OVERLAY_FILL,
         OVERLAY_BORDER,
         TEXT,
         FIGURE_BACKGROUND,
     ];
     for below in [ROAD, MARKING, MARKING_LINE] {
-        let band = GOAL_BAND.over(below);
-        colors.push(band);
-        colors.push(GOAL_GHOST.over(band));
+        colors.push(GOAL_BAND.over(below));
+    }
+    // Anti-aliased text on the overlay box: every coverage step the text rasteriser
+    // produces, so that GIF captions keep their smooth edges exactly.
+    for level in 1..crate::font::COVERAGE_LEVELS {
+        colors.push(TEXT.blend_over(OVERLAY_FILL, crate::font::coverage_of_level(level)));
     }
     let mut unique = Vec::with_capacity(colors.len());
     for c in colors {

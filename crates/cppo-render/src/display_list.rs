@@ -27,12 +27,13 @@ pub enum Item {
         fill: Rgba,
         border: Option<Rgba>,
     },
-    /// One line of pixel-font text; (x, y) is its top-left corner (px).
+    /// One line of DejaVu Sans text of `size_px`; (x, y) is the top-left corner of its
+    /// line box (px).
     Text {
         text: Range<usize>,
         x: i32,
         y: i32,
-        scale: u32,
+        size_px: u32,
         color: Rgba,
     },
 }
@@ -103,14 +104,14 @@ impl DisplayList {
         });
     }
 
-    pub fn text(&mut self, text: &str, x: i32, y: i32, scale: u32, color: Rgba) {
+    pub fn text(&mut self, text: &str, x: i32, y: i32, size_px: u32, color: Rgba) {
         let start = self.text.len();
         self.text.push_str(text);
         self.items.push(Item::Text {
             text: start..self.text.len(),
             x,
             y,
-            scale,
+            size_px,
             color,
         });
     }

@@ -1,161 +1,169 @@
-//! A built-in 5 × 7 pixel font (8 rows with the descender row) for overlay text and captions, so that pictures need no
-//! system font and come out byte-identical everywhere. Printable ASCII only; anything
-//! else is drawn as `?`.
+//! Text in the pictures: DejaVu Sans, the typeface of the plots (`cppo-plot`), from the same
+//! embedded file (the `dejavu` crate), rasterised with `ab_glyph` (the rasteriser plotters
+//! uses for the plots). No system font is read, so pictures come out byte-identical
+//! everywhere.
+//!
+//! Glyphs are rasterised once per (glyph, size, quarter-pixel offset) and kept in a
+//! per-thread cache: a GIF draws the same few dozen glyphs on every frame.
 
-/// Glyph cell width (font pixels), without the one-pixel gap between glyphs.
-pub const GLYPH_WIDTH: u32 = 5;
-/// Glyph cell height (font pixels): 7 rows plus one for the descenders of g, j, p, q, y.
-pub const GLYPH_HEIGHT: u32 = 8;
-/// Rows above the baseline (font pixels).
-pub const GLYPH_BASELINE: u32 = 7;
-/// Horizontal advance per character (font pixels): glyph plus gap.
-pub const GLYPH_ADVANCE: u32 = GLYPH_WIDTH + 1;
+use ab_glyph::{point, Font, FontRef, GlyphId, PxScale, ScaleFont};
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::rc::Rc;
+use std::sync::OnceLock;
 
-/// Columns of each glyph from ASCII 0x20 to 0x7E; bit 0 is the top row, bit 7 the
-/// descender row.
-const GLYPHS: [[u8; 5]; 95] = [
-    [0x00, 0x00, 0x00, 0x00, 0x00], // ' '
-    [0x00, 0x00, 0x5F, 0x00, 0x00], // !
-    [0x00, 0x07, 0x00, 0x07, 0x00], // "
-    [0x14, 0x7F, 0x14, 0x7F, 0x14], // #
-    [0x24, 0x2A, 0x7F, 0x2A, 0x12], // $
-    [0x23, 0x13, 0x08, 0x64, 0x62], // %
-    [0x36, 0x49, 0x55, 0x22, 0x50], // &
-    [0x00, 0x05, 0x03, 0x00, 0x00], // '
-    [0x00, 0x1C, 0x22, 0x41, 0x00], // (
-    [0x00, 0x41, 0x22, 0x1C, 0x00], // )
-    [0x14, 0x08, 0x3E, 0x08, 0x14], // *
-    [0x08, 0x08, 0x3E, 0x08, 0x08], // +
-    [0x00, 0x50, 0x30, 0x00, 0x00], // ,
-    [0x08, 0x08, 0x08, 0x08, 0x08], // -
-    [0x00, 0x60, 0x60, 0x00, 0x00], // .
-    [0x20, 0x10, 0x08, 0x04, 0x02], // /
-    [0x3E, 0x51, 0x49, 0x45, 0x3E], // 0
-    [0x00, 0x42, 0x7F, 0x40, 0x00], // 1
-    [0x42, 0x61, 0x51, 0x49, 0x46], // 2
-    [0x21, 0x41, 0x45, 0x4B, 0x31], // 3
-    [0x18, 0x14, 0x12, 0x7F, 0x10], // 4
-    [0x27, 0x45, 0x45, 0x45, 0x39], // 5
-    [0x3C, 0x4A, 0x49, 0x49, 0x30], // 6
-    [0x01, 0x71, 0x09, 0x05, 0x03], // 7
-    [0x36, 0x49, 0x49, 0x49, 0x36], // 8
-    [0x06, 0x49, 0x49, 0x29, 0x1E], // 9
-    [0x00, 0x36, 0x36, 0x00, 0x00], // :
-    [0x00, 0x56, 0x36, 0x00, 0x00], // ;
-    [0x08, 0x14, 0x22, 0x41, 0x00], // <
-    [0x14, 0x14, 0x14, 0x14, 0x14], // =
-    [0x00, 0x41, 0x22, 0x14, 0x08], // >
-    [0x02, 0x01, 0x51, 0x09, 0x06], // ?
-    [0x32, 0x49, 0x79, 0x41, 0x3E], // @
-    [0x7E, 0x11, 0x11, 0x11, 0x7E], // A
-    [0x7F, 0x49, 0x49, 0x49, 0x36], // B
-    [0x3E, 0x41, 0x41, 0x41, 0x22], // C
-    [0x7F, 0x41, 0x41, 0x22, 0x1C], // D
-    [0x7F, 0x49, 0x49, 0x49, 0x41], // E
-    [0x7F, 0x09, 0x09, 0x09, 0x01], // F
-    [0x3E, 0x41, 0x49, 0x49, 0x7A], // G
-    [0x7F, 0x08, 0x08, 0x08, 0x7F], // H
-    [0x00, 0x41, 0x7F, 0x41, 0x00], // I
-    [0x20, 0x40, 0x41, 0x3F, 0x01], // J
-    [0x7F, 0x08, 0x14, 0x22, 0x41], // K
-    [0x7F, 0x40, 0x40, 0x40, 0x40], // L
-    [0x7F, 0x02, 0x0C, 0x02, 0x7F], // M
-    [0x7F, 0x04, 0x08, 0x10, 0x7F], // N
-    [0x3E, 0x41, 0x41, 0x41, 0x3E], // O
-    [0x7F, 0x09, 0x09, 0x09, 0x06], // P
-    [0x3E, 0x41, 0x51, 0x21, 0x5E], // Q
-    [0x7F, 0x09, 0x19, 0x29, 0x46], // R
-    [0x46, 0x49, 0x49, 0x49, 0x31], // S
-    [0x01, 0x01, 0x7F, 0x01, 0x01], // T
-    [0x3F, 0x40, 0x40, 0x40, 0x3F], // U
-    [0x1F, 0x20, 0x40, 0x20, 0x1F], // V
-    [0x3F, 0x40, 0x38, 0x40, 0x3F], // W
-    [0x63, 0x14, 0x08, 0x14, 0x63], // X
-    [0x07, 0x08, 0x70, 0x08, 0x07], // Y
-    [0x61, 0x51, 0x49, 0x45, 0x43], // Z
-    [0x00, 0x7F, 0x41, 0x41, 0x00], // [
-    [0x02, 0x04, 0x08, 0x10, 0x20], // backslash
-    [0x00, 0x41, 0x41, 0x7F, 0x00], // ]
-    [0x04, 0x02, 0x01, 0x02, 0x04], // ^
-    [0x40, 0x40, 0x40, 0x40, 0x40], // _
-    [0x00, 0x01, 0x02, 0x04, 0x00], // `
-    [0x20, 0x54, 0x54, 0x54, 0x78], // a
-    [0x7F, 0x48, 0x44, 0x44, 0x38], // b
-    [0x38, 0x44, 0x44, 0x44, 0x20], // c
-    [0x38, 0x44, 0x44, 0x48, 0x7F], // d
-    [0x38, 0x54, 0x54, 0x54, 0x18], // e
-    [0x08, 0x7E, 0x09, 0x01, 0x02], // f
-    [0x18, 0xA4, 0xA4, 0xA4, 0x7C], // g
-    [0x7F, 0x08, 0x04, 0x04, 0x78], // h
-    [0x00, 0x44, 0x7D, 0x40, 0x00], // i
-    [0x40, 0x80, 0x84, 0x7D, 0x00], // j
-    [0x7F, 0x10, 0x28, 0x44, 0x00], // k
-    [0x00, 0x41, 0x7F, 0x40, 0x00], // l
-    [0x7C, 0x04, 0x18, 0x04, 0x78], // m
-    [0x7C, 0x08, 0x04, 0x04, 0x78], // n
-    [0x38, 0x44, 0x44, 0x44, 0x38], // o
-    [0xFC, 0x24, 0x24, 0x24, 0x18], // p
-    [0x18, 0x24, 0x24, 0x18, 0xFC], // q
-    [0x7C, 0x08, 0x04, 0x04, 0x08], // r
-    [0x48, 0x54, 0x54, 0x54, 0x20], // s
-    [0x04, 0x3F, 0x44, 0x40, 0x20], // t
-    [0x3C, 0x40, 0x40, 0x20, 0x7C], // u
-    [0x1C, 0x20, 0x40, 0x20, 0x1C], // v
-    [0x3C, 0x40, 0x30, 0x40, 0x3C], // w
-    [0x44, 0x28, 0x10, 0x28, 0x44], // x
-    [0x1C, 0xA0, 0xA0, 0xA0, 0x7C], // y
-    [0x44, 0x64, 0x54, 0x4C, 0x44], // z
-    [0x00, 0x08, 0x36, 0x41, 0x00], // {
-    [0x00, 0x00, 0x7F, 0x00, 0x00], // |
-    [0x00, 0x41, 0x36, 0x08, 0x00], // }
-    [0x08, 0x04, 0x08, 0x10, 0x08], // ~
-];
+/// Pen positions are rounded to this many steps per pixel before a glyph is looked up in
+/// the cache: fine enough for even spacing, coarse enough for few cache entries.
+const SUBPIXEL_STEPS: f32 = 4.0;
 
-/// The glyph columns of a character (`?` for anything outside printable ASCII).
-pub fn glyph(c: char) -> &'static [u8; 5] {
-    let code = c as u32;
-    let index = if (0x20..=0x7E).contains(&code) {
-        code - 0x20
-    } else {
-        '?' as u32 - 0x20
-    };
-    &GLYPHS[index as usize]
+/// Glyph coverage is rounded to this many steps (plus none): smooth enough at caption
+/// sizes, and few enough that the GIF palette holds every text-over-box shade exactly.
+pub const COVERAGE_LEVELS: u32 = 8;
+
+/// The coverage byte (0–255) of coverage step `level` (0..=COVERAGE_LEVELS).
+pub const fn coverage_of_level(level: u32) -> u8 {
+    ((level * 255 + COVERAGE_LEVELS / 2) / COVERAGE_LEVELS) as u8
 }
 
-/// Whether font pixel (column, row) of `c` is set.
-#[inline]
-pub fn pixel_set(c: char, column: u32, row: u32) -> bool {
-    column < GLYPH_WIDTH && row < GLYPH_HEIGHT && glyph(c)[column as usize] >> row & 1 == 1
+/// The embedded DejaVu Sans Regular.
+pub fn face() -> &'static FontRef<'static> {
+    static FACE: OnceLock<FontRef<'static>> = OnceLock::new();
+    FACE.get_or_init(|| {
+        FontRef::try_from_slice(dejavu::sans::regular())
+            .expect("the embedded DejaVu Sans is a valid TrueType font")
+    })
 }
 
-/// Width (px) of a one-line text at `scale` picture pixels per font pixel.
-pub fn text_width_px(text: &str, scale: u32) -> u32 {
-    let n = text.chars().count() as u32;
-    if n == 0 {
-        0
-    } else {
-        (n * GLYPH_ADVANCE - 1) * scale
+/// Vertical metrics of one text size (px, y down from the top of a line).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LineMetrics {
+    /// From the top of the line to the baseline (whole pixels).
+    pub baseline_px: u32,
+    /// Height of a line: ascender to descender (whole pixels).
+    pub height_px: u32,
+}
+
+/// Line metrics of text of `size_px` (the font's em size in pixels).
+pub fn line_metrics(size_px: u32) -> LineMetrics {
+    let scaled = face().as_scaled(PxScale::from(size_px as f32));
+    let ascent = scaled.ascent().ceil();
+    let descent = (-scaled.descent()).ceil();
+    LineMetrics {
+        baseline_px: ascent as u32,
+        height_px: (ascent + descent) as u32,
     }
 }
 
-/// Height (px) of a one-line text at `scale`.
-pub fn text_height_px(scale: u32) -> u32 {
-    GLYPH_HEIGHT * scale
+/// Height (px) of a one-line text of `size_px`.
+pub fn text_height_px(size_px: u32) -> u32 {
+    line_metrics(size_px).height_px
 }
 
-/// Calls `f(x, y)` with the picture-pixel offset (px) of every set font pixel's top-left
-/// corner, for text whose top-left corner is at the origin.
-pub fn for_each_set_pixel(text: &str, scale: u32, mut f: impl FnMut(u32, u32)) {
-    for (i, c) in text.chars().enumerate() {
-        let x0 = i as u32 * GLYPH_ADVANCE * scale;
-        for column in 0..GLYPH_WIDTH {
-            for row in 0..GLYPH_HEIGHT {
-                if pixel_set(c, column, row) {
-                    f(x0 + column * scale, row * scale);
+/// Calls `f(glyph, pen_x)` for every character, with kerning; returns the advance width.
+fn layout(text: &str, size_px: u32, mut f: impl FnMut(GlyphId, f32)) -> f32 {
+    let scaled = face().as_scaled(PxScale::from(size_px as f32));
+    let mut pen = 0.0f32;
+    let mut previous: Option<GlyphId> = None;
+    for c in text.chars() {
+        let c = if c.is_control() { '?' } else { c };
+        let id = scaled.glyph_id(c);
+        if let Some(p) = previous {
+            pen += scaled.kern(p, id);
+        }
+        f(id, pen);
+        pen += scaled.h_advance(id);
+        previous = Some(id);
+    }
+    pen
+}
+
+/// Width (px, rounded up) of a one-line text of `size_px`.
+pub fn text_width_px(text: &str, size_px: u32) -> u32 {
+    layout(text, size_px, |_, _| {}).ceil() as u32
+}
+
+/// A rasterised glyph: coverage (0–255) over a box placed relative to the pen on the
+/// baseline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GlyphBitmap {
+    pub left: i32,
+    pub top: i32,
+    pub width: u32,
+    pub height: u32,
+    pub coverage: Vec<u8>,
+}
+
+fn rasterise(id: GlyphId, size_px: u32, subpixel: u8) -> GlyphBitmap {
+    let glyph = id.with_scale_and_position(
+        PxScale::from(size_px as f32),
+        point(subpixel as f32 / SUBPIXEL_STEPS, 0.0),
+    );
+    let Some(outlined) = face().outline_glyph(glyph) else {
+        // A glyph without an outline (the space) draws nothing.
+        return GlyphBitmap {
+            left: 0,
+            top: 0,
+            width: 0,
+            height: 0,
+            coverage: Vec::new(),
+        };
+    };
+    let bounds = outlined.px_bounds();
+    let (width, height) = (bounds.width() as u32, bounds.height() as u32);
+    let mut coverage = vec![0u8; width as usize * height as usize];
+    outlined.draw(|x, y, c| {
+        if x < width && y < height {
+            let level = (c.clamp(0.0, 1.0) * COVERAGE_LEVELS as f32).round() as u32;
+            coverage[(y * width + x) as usize] = coverage_of_level(level);
+        }
+    });
+    GlyphBitmap {
+        left: bounds.min.x as i32,
+        top: bounds.min.y as i32,
+        width,
+        height,
+        coverage,
+    }
+}
+
+type CacheKey = (u16, u32, u8);
+
+thread_local! {
+    static CACHE: RefCell<HashMap<CacheKey, Rc<GlyphBitmap>>> = RefCell::new(HashMap::new());
+}
+
+fn cached_glyph(id: GlyphId, size_px: u32, subpixel: u8) -> Rc<GlyphBitmap> {
+    CACHE.with(|cache| {
+        cache
+            .borrow_mut()
+            .entry((id.0, size_px, subpixel))
+            .or_insert_with(|| Rc::new(rasterise(id, size_px, subpixel)))
+            .clone()
+    })
+}
+
+/// Calls `f(x, y, coverage)` for every covered pixel of `text` of `size_px` whose line has
+/// its top-left corner at the origin (px; `x` can be negative for overhanging glyphs).
+pub fn for_each_covered_pixel(text: &str, size_px: u32, mut f: impl FnMut(i32, i32, u8)) {
+    let baseline = line_metrics(size_px).baseline_px as i32;
+    layout(text, size_px, |id, pen| {
+        let steps = (pen * SUBPIXEL_STEPS).round() as i64;
+        let whole = steps.div_euclid(SUBPIXEL_STEPS as i64) as i32;
+        let subpixel = steps.rem_euclid(SUBPIXEL_STEPS as i64) as u8;
+        let glyph = cached_glyph(id, size_px, subpixel);
+        for row in 0..glyph.height {
+            for column in 0..glyph.width {
+                let c = glyph.coverage[(row * glyph.width + column) as usize];
+                if c > 0 {
+                    f(
+                        whole + glyph.left + column as i32,
+                        baseline + glyph.top + row as i32,
+                        c,
+                    );
                 }
             }
         }
-    }
+    });
 }
 
 #[cfg(test)]
@@ -163,34 +171,58 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_printable_glyph_but_space_has_ink() {
-        for code in 0x21u8..=0x7E {
-            let c = code as char;
-            assert!(glyph(c).iter().any(|&col| col != 0), "{c:?} is blank");
-            let descends = glyph(c).iter().any(|&col| col >= 0x80);
-            assert_eq!(descends, "gjpqy".contains(c), "{c:?} descender row");
-        }
-        assert!(glyph(' ').iter().all(|&col| col == 0));
+    fn metrics_grow_with_size_and_text() {
+        assert_eq!(text_width_px("", 16), 0);
+        assert!(text_width_px("ab", 16) > text_width_px("a", 16));
+        assert!(text_width_px("ab", 32) >= 2 * text_width_px("ab", 16) - 1);
+        let m = line_metrics(20);
+        assert!(m.baseline_px < m.height_px && m.height_px >= 20, "{m:?}");
+        // DejaVu Sans is proportional: an 'i' is narrower than an 'm'.
+        assert!(text_width_px("i", 20) < text_width_px("m", 20));
     }
 
     #[test]
-    fn non_ascii_falls_back_to_question_mark() {
-        assert_eq!(glyph('é'), glyph('?'));
-        assert_eq!(glyph('\n'), glyph('?'));
-    }
-
-    #[test]
-    fn text_metrics() {
-        assert_eq!(text_width_px("", 2), 0);
-        assert_eq!(text_width_px("ab", 1), 11);
-        assert_eq!(text_width_px("ab", 3), 33);
-        assert_eq!(text_height_px(2), 16);
+    fn ink_stays_inside_the_line_box() {
+        let (size, text) = (18, "(a) Timestep t=5, Wg|");
+        let (w, h) = (
+            text_width_px(text, size) as i32,
+            text_height_px(size) as i32,
+        );
         let mut count = 0;
-        for_each_set_pixel("I", 1, |x, y| {
-            assert!(x < 5 && y < 8);
+        for_each_covered_pixel(text, size, |x, y, _| {
+            assert!(
+                (-2..w + 2).contains(&x) && (0..h + 1).contains(&y),
+                "{x},{y}"
+            );
             count += 1;
         });
-        // 'I' is a 7-pixel stem with two serifs on each end.
-        assert_eq!(count, 11);
+        assert!(count > 100, "{count} covered pixels");
+        let mut spaces = 0;
+        for_each_covered_pixel("   ", size, |_, _, _| spaces += 1);
+        assert_eq!(spaces, 0);
+    }
+
+    #[test]
+    fn rasterising_is_deterministic_and_cached() {
+        let collect = || {
+            let mut v = Vec::new();
+            for_each_covered_pixel("t=12 success 97.5 %", 16, |x, y, c| v.push((x, y, c)));
+            v
+        };
+        let first = collect();
+        assert_eq!(first, collect());
+        let levels: Vec<u8> = (0..=COVERAGE_LEVELS).map(coverage_of_level).collect();
+        assert!(first.iter().all(|(_, _, c)| levels.contains(c)));
+        assert_eq!((levels[0], levels[COVERAGE_LEVELS as usize]), (0, 255));
+        let fresh = rasterise(face().glyph_id('t'), 16, 0);
+        assert_eq!(*cached_glyph(face().glyph_id('t'), 16, 0), fresh);
+    }
+
+    #[test]
+    fn non_ascii_text_is_drawn() {
+        // The plots' labels use ε and subscripts; DejaVu Sans has them.
+        let mut ink = 0;
+        for_each_covered_pixel("ε₁", 20, |_, _, _| ink += 1);
+        assert!(ink > 20);
     }
 }

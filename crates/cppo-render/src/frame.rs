@@ -17,8 +17,8 @@ use cppo_sim::road::network::RoadNetwork;
 /// Overlay box position (px from the top-left corner) and inner padding (px).
 const OVERLAY_MARGIN_PX: i32 = 8;
 const OVERLAY_PADDING_PX: i32 = 6;
-/// Gap between overlay lines, in font pixels.
-const OVERLAY_LINE_GAP: u32 = 3;
+/// Gap between overlay lines, as a fraction of the text size.
+const OVERLAY_LINE_GAP_FRACTION: f64 = 0.2;
 
 /// The picture's mapping for a scene: centred on the ego when `follow_ego` and there is
 /// one, on `center_m` otherwise.
@@ -86,7 +86,7 @@ pub fn build_traffic(scene: &Scene, vp: &Viewport, opts: &RenderOptions, list: &
     }
     if opts.show_overlay {
         if let Some(overlay) = &scene.overlay {
-            push_overlay(list, overlay, opts.overlay_text_scale);
+            push_overlay(list, overlay, opts.overlay_font_px);
         }
     }
 }
@@ -134,15 +134,16 @@ pub fn road_key(network: &RoadNetwork, vp: &Viewport, opts: &RenderOptions, key:
 }
 
 /// The text box in the top-left corner.
-pub fn push_overlay(list: &mut DisplayList, overlay: &Overlay, scale: u32) {
+pub fn push_overlay(list: &mut DisplayList, overlay: &Overlay, size_px: u32) {
     let lines = overlay.lines();
-    let line_height = ((font::GLYPH_HEIGHT + OVERLAY_LINE_GAP) * scale) as i32;
+    let gap = (size_px as f64 * OVERLAY_LINE_GAP_FRACTION).round() as i32;
+    let line_height = font::text_height_px(size_px) as i32 + gap;
     let text_w = lines
         .iter()
-        .map(|l| font::text_width_px(l, scale))
+        .map(|l| font::text_width_px(l, size_px))
         .max()
         .unwrap_or(0) as i32;
-    let text_h = lines.len() as i32 * line_height - (OVERLAY_LINE_GAP * scale) as i32;
+    let text_h = lines.len() as i32 * line_height - gap;
     let (x, y) = (OVERLAY_MARGIN_PX, OVERLAY_MARGIN_PX);
     list.rect(
         x,
@@ -157,7 +158,7 @@ pub fn push_overlay(list: &mut DisplayList, overlay: &Overlay, scale: u32) {
             line,
             x + OVERLAY_PADDING_PX,
             y + OVERLAY_PADDING_PX + i as i32 * line_height,
-            scale,
+            size_px,
             color::TEXT,
         );
     }

@@ -3,7 +3,8 @@
 //! Top-down pictures of intersection episodes, drawn from plain data (a [`Scene`]):
 //! lane surfaces, markings by line type, the central box, vehicles as rotated rectangles
 //! with a heading cue (ego green, others blue, crashed red, as the paper's Fig. 3), the
-//! ego's goal lane shown semi-transparent (Fig. 1), trails and a text overlay.
+//! ego's goal lane in translucent orange with a flag on it, trails and a text overlay in
+//! DejaVu Sans (the plots' typeface).
 //!
 //! Outputs: PNG / RGBA frames ([`render_png`], [`render_rgba`], [`FrameRenderer`]),
 //! animated GIF ([`GifEncoder`]), SVG ([`render_svg`]) and one-row multi-panel figures
@@ -19,6 +20,7 @@ pub mod error;
 pub mod font;
 pub mod frame;
 pub mod gif_encoder;
+pub mod legend;
 pub mod options;
 pub mod panels;
 pub mod raster;

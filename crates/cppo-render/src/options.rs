@@ -6,8 +6,10 @@ use cppo_sim::math::Vec2;
 
 /// Largest picture side accepted (px): keeps a typo from allocating gigabytes.
 pub const MAX_SIDE_PX: u32 = 8192;
-/// Largest pixel-font scale accepted (one font pixel = this many picture pixels).
-pub const MAX_TEXT_SCALE: u32 = 16;
+/// Text sizes accepted (px, the font's em size): below 6 px nothing is legible, above 128 px
+/// a caption no longer fits a panel.
+pub const MIN_FONT_PX: u32 = 6;
+pub const MAX_FONT_PX: u32 = 128;
 
 /// How one frame is drawn.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,13 +31,13 @@ pub struct RenderOptions {
     /// Draw the text box with time, speed, action and outcome. Default true (a scene
     /// without an overlay draws none).
     pub show_overlay: bool,
-    /// Highlight the ego's goal lane and draw a semi-transparent car on it. Default true.
+    /// Highlight the ego's goal lane (translucent orange) and plant a flag on it. Default true.
     pub show_goal: bool,
-    /// Longitudinal position (m) of the semi-transparent goal car on the goal lane.
+    /// Longitudinal position (m) of the goal flag on the goal lane.
     /// Default 25.0, highway-env's arrival distance on an exit lane.
     pub goal_marker_s_m: f64,
-    /// Pixel-font scale of the overlay text (the font is 5 × 7). Default 2.
-    pub overlay_text_scale: u32,
+    /// Size of the overlay text (px, DejaVu Sans em size). Default 16.
+    pub overlay_font_px: u32,
     /// Longest chord (m) used to draw arcs as polygons. Default 0.5.
     pub arc_step_m: f64,
 }
@@ -52,7 +54,7 @@ impl Default for RenderOptions {
             show_overlay: true,
             show_goal: true,
             goal_marker_s_m: 25.0,
-            overlay_text_scale: 2,
+            overlay_font_px: 16,
             arc_step_m: 0.5,
         }
     }
@@ -106,12 +108,12 @@ impl RenderOptions {
                 self.goal_marker_s_m,
             ));
         }
-        if self.overlay_text_scale == 0 || self.overlay_text_scale > MAX_TEXT_SCALE {
+        if !(MIN_FONT_PX..=MAX_FONT_PX).contains(&self.overlay_font_px) {
             return Err(invalid(
                 o,
-                "overlay_text_scale",
-                "1..=16",
-                self.overlay_text_scale,
+                "overlay_font_px",
+                "6..=128",
+                self.overlay_font_px,
             ));
         }
         if !(self.arc_step_m.is_finite() && self.arc_step_m >= 0.01) {
@@ -175,10 +177,10 @@ mod tests {
             ),
             (
                 RenderOptions {
-                    overlay_text_scale: 0,
+                    overlay_font_px: 0,
                     ..Default::default()
                 },
-                "overlay_text_scale",
+                "overlay_font_px",
             ),
             (
                 RenderOptions {

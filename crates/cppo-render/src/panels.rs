@@ -1,12 +1,14 @@
 //! One-row multi-panel figures with captions under each panel, like the paper's Fig. 3
-//! ("(a) Timestep t=5", ...), as PNG or SVG.
+//! ("(a) Timestep t=5", ...), and a legend row saying what the colours and the flag mean,
+//! as PNG or SVG.
 
 use crate::color;
 use crate::display_list::DisplayList;
 use crate::error::{RenderError, Result};
 use crate::font;
 use crate::frame::build_frame;
-use crate::options::{invalid, RenderOptions, MAX_SIDE_PX, MAX_TEXT_SCALE};
+use crate::legend::{fitted_font_px, legend_height_px, push_legend};
+use crate::options::{invalid, RenderOptions, MAX_FONT_PX, MAX_SIDE_PX, MIN_FONT_PX};
 use crate::raster::{draw_list, encode_png, new_pixmap, FrameRenderer};
 use crate::scene::Scene;
 use crate::svg::{svg_open, text_element, write_list};
@@ -21,10 +23,13 @@ pub struct PanelOptions {
     pub gap_px: u32,
     /// Space between a panel and its caption (px). Default 8.
     pub caption_gap_px: u32,
-    /// Pixel-font scale of the captions (the font is 5 × 7). Default 3.
-    pub caption_text_scale: u32,
+    /// Size of the captions (px, DejaVu Sans em size). Default 26.
+    pub caption_font_px: u32,
     /// Draw a thin frame around each panel. Default true.
     pub panel_border: bool,
+    /// Draw a legend row under the captions (ego, other vehicles, crashed, goal). Default
+    /// true.
+    pub legend: bool,
 }
 
 impl Default for PanelOptions {
@@ -32,8 +37,9 @@ impl Default for PanelOptions {
         PanelOptions {
             gap_px: 12,
             caption_gap_px: 8,
-            caption_text_scale: 3,
+            caption_font_px: 26,
             panel_border: true,
+            legend: true,
         }
     }
 }
@@ -51,12 +57,12 @@ impl PanelOptions {
                 self.caption_gap_px,
             ));
         }
-        if self.caption_text_scale == 0 || self.caption_text_scale > MAX_TEXT_SCALE {
+        if !(MIN_FONT_PX..=MAX_FONT_PX).contains(&self.caption_font_px) {
             return Err(invalid(
                 "PanelOptions",
-                "caption_text_scale",
-                "1..=16",
-                self.caption_text_scale,
+                "caption_font_px",
+                "6..=128",
+                self.caption_font_px,
             ));
         }
         Ok(())
@@ -87,14 +93,27 @@ struct Layout {
     panel_h: u32,
     gap: u32,
     caption_y: i32,
+    /// Top of the legend row, when there is one.
+    legend_y: Option<i32>,
 }
 
 impl Layout {
     fn new(n: usize, opts: &RenderOptions, panel: &PanelOptions) -> Result<Layout> {
         let gap = panel.gap_px;
         let width = n as u64 * opts.width_px as u64 + (n as u64 + 1) * gap as u64;
-        let caption_h = font::text_height_px(panel.caption_text_scale);
-        let height = 2 * gap + opts.height_px + panel.caption_gap_px + caption_h;
+        let caption_h = font::text_height_px(panel.caption_font_px);
+        let caption_y = gap + opts.height_px + panel.caption_gap_px;
+        let legend_font = legend_font_px(panel, width.min(u32::MAX as u64) as u32);
+        let (legend_y, legend_h) = if panel.legend {
+            let y = caption_y + caption_h + panel.caption_gap_px;
+            (
+                Some(y as i32),
+                panel.caption_gap_px + legend_height_px(legend_font),
+            )
+        } else {
+            (None, 0)
+        };
+        let height = 2 * gap + opts.height_px + panel.caption_gap_px + caption_h + legend_h;
         if width > MAX_SIDE_PX as u64 * 4 || height > MAX_SIDE_PX {
             return Err(invalid(
                 "RenderOptions",
@@ -109,7 +128,8 @@ impl Layout {
             panel_w: opts.width_px,
             panel_h: opts.height_px,
             gap,
-            caption_y: (gap + opts.height_px + panel.caption_gap_px) as i32,
+            caption_y: caption_y as i32,
+            legend_y,
         })
     }
 
@@ -120,6 +140,13 @@ impl Layout {
     fn caption_x(&self, i: usize, caption: &str, scale: u32) -> i32 {
         self.panel_x(i) + (self.panel_w as i32 - font::text_width_px(caption, scale) as i32) / 2
     }
+}
+
+/// The legend's text is a little smaller than the captions, and smaller still where the
+/// figure is too narrow for the row.
+fn legend_font_px(panel: &PanelOptions, figure_width_px: u32) -> u32 {
+    let wanted = (panel.caption_font_px * 4 / 5).max(MIN_FONT_PX);
+    fitted_font_px(figure_width_px, wanted, MIN_FONT_PX)
 }
 
 fn check_inputs(scenes: &[Scene], captions: &[String], panel: &PanelOptions) -> Result<()> {
@@ -152,13 +179,21 @@ pub fn render_panels(
         ..Default::default()
     };
     for (i, caption) in captions.iter().enumerate() {
-        let x = layout.caption_x(i, caption, panel.caption_text_scale);
+        let x = layout.caption_x(i, caption, panel.caption_font_px);
         overlay.text(
             caption,
             x,
             layout.caption_y,
-            panel.caption_text_scale,
+            panel.caption_font_px,
             color::TEXT,
+        );
+    }
+    if let Some(y) = layout.legend_y {
+        push_legend(
+            &mut overlay,
+            layout.width,
+            y,
+            legend_font_px(panel, layout.width),
         );
     }
     draw_list(&mut figure, &overlay);
@@ -257,15 +292,25 @@ pub fn render_panels_svg(
                 color::OVERLAY_BORDER.hex()
             );
         }
-        let cx = layout.caption_x(i, caption, panel.caption_text_scale);
+        let cx = layout.caption_x(i, caption, panel.caption_font_px);
         text_element(
             &mut out,
             caption,
             cx,
             layout.caption_y,
-            panel.caption_text_scale,
+            panel.caption_font_px,
             color::TEXT,
         );
+    }
+    if let Some(y) = layout.legend_y {
+        let mut legend = DisplayList::default();
+        push_legend(
+            &mut legend,
+            layout.width,
+            y,
+            legend_font_px(panel, layout.width),
+        );
+        write_list(&mut out, &legend, layout.width, layout.height);
     }
     out.push_str("</svg>\n");
     Ok(out)
@@ -320,11 +365,29 @@ mod tests {
             height_px: 80,
             ..Default::default()
         };
-        let layout = Layout::new(3, &opts, &PanelOptions::default()).unwrap();
+        let panel = PanelOptions {
+            legend: false,
+            ..Default::default()
+        };
+        let layout = Layout::new(3, &opts, &panel).unwrap();
+        let caption_h = font::text_height_px(26);
         assert_eq!(layout.width, 3 * 100 + 4 * 12);
-        assert_eq!(layout.height, 2 * 12 + 80 + 8 + 24);
+        assert_eq!(layout.height, 2 * 12 + 80 + 8 + caption_h);
         assert_eq!(layout.panel_x(2), 12 + 2 * 112);
-        // "ab" at scale 1 is 11 px wide: (100 - 11) / 2 = 44 px in.
-        assert_eq!(layout.caption_x(0, "ab", 1), 12 + 44);
+        assert_eq!(layout.legend_y, None);
+        let w = font::text_width_px("ab", 20) as i32;
+        assert_eq!(layout.caption_x(0, "ab", 20), 12 + (100 - w) / 2);
+        // The legend adds a row below the captions.
+        let with_legend = Layout::new(3, &opts, &PanelOptions::default()).unwrap();
+        assert_eq!(
+            with_legend.legend_y,
+            Some((12 + 80 + 8 + caption_h + 8) as i32)
+        );
+        assert_eq!(
+            with_legend.height,
+            layout.height
+                + 8
+                + legend_height_px(legend_font_px(&PanelOptions::default(), layout.width))
+        );
     }
 }

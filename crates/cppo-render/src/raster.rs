@@ -1,5 +1,6 @@
 //! The raster back end: a display list drawn with tiny-skia (anti-aliased fills and
-//! strokes; text and boxes on whole pixels), then read out as RGBA or PNG.
+//! strokes; boxes on whole pixels; anti-aliased text from cached glyph bitmaps), then read
+//! out as RGBA or PNG.
 
 use crate::color::Rgba;
 use crate::display_list::{DisplayList, Item};
@@ -78,16 +79,40 @@ pub fn draw_list(pixmap: &mut Pixmap, list: &DisplayList) {
                 text,
                 x,
                 y,
-                scale,
+                size_px,
                 color,
-            } => {
-                let (x, y, s) = (*x, *y, *scale);
-                font::for_each_set_pixel(list.text_of(text), s, |dx, dy| {
-                    fill_pixel_rect(pixmap, x + dx as i32, y + dy as i32, s, s, *color);
-                });
-            }
+            } => draw_text(pixmap, list.text_of(text), *x, *y, *size_px, *color),
         }
     }
+}
+
+/// Blends `text` onto the picture, each glyph pixel by its coverage (source-over on the
+/// premultiplied pixels, in integers so that every machine gets the same bytes; on an opaque
+/// pixel this is [`Rgba::blend_over`]).
+fn draw_text(pixmap: &mut Pixmap, text: &str, x: i32, y: i32, size_px: u32, c: Rgba) {
+    let (w, h) = (pixmap.width() as i32, pixmap.height() as i32);
+    let pixels = pixmap.pixels_mut();
+    font::for_each_covered_pixel(text, size_px, |dx, dy, coverage| {
+        let (px, py) = (x + dx, y + dy);
+        if px < 0 || py < 0 || px >= w || py >= h {
+            return;
+        }
+        let a = (coverage as u32 * c.a as u32 + 127) / 255;
+        let keep = 255 - a;
+        let dst = &mut pixels[(py * w + px) as usize];
+        let mix = |src: u8, below: u8| ((src as u32 * a + below as u32 * keep + 127) / 255) as u8;
+        let alpha = ((255 * a + dst.alpha() as u32 * keep + 127) / 255) as u8;
+        // Each colour channel is at most its alpha before and after (src ≤ 255, below ≤ its
+        // alpha), so the pixel stays a valid premultiplied colour.
+        if let Some(p) = PremultipliedColorU8::from_rgba(
+            mix(c.r, dst.red()).min(alpha),
+            mix(c.g, dst.green()).min(alpha),
+            mix(c.b, dst.blue()).min(alpha),
+            alpha,
+        ) {
+            *dst = p;
+        }
+    });
 }
 
 fn trace(builder: &mut PathBuilder, points: &[[f32; 2]], close: bool) {
@@ -239,22 +264,56 @@ mod tests {
     use crate::color::{BACKGROUND, TEXT};
 
     #[test]
-    fn text_and_rects_land_on_whole_pixels_and_clip() {
+    fn rects_land_on_whole_pixels_and_clip() {
         let mut pixmap = Pixmap::new(20, 10).unwrap();
         let mut list = DisplayList {
             background: Some(BACKGROUND),
             ..Default::default()
         };
-        list.text("I", 1, 1, 1, TEXT);
         list.rect(15, 5, 100, 100, TEXT, None);
         draw_list(&mut pixmap, &list);
         let rgba = pixmap_rgba(&pixmap);
         let at = |x: usize, y: usize| &rgba[(y * 20 + x) * 4..(y * 20 + x) * 4 + 3];
-        // 'I': stem in font column 2, serifs in columns 1 and 3 on the top row.
-        assert_eq!(at(3, 4), &[TEXT.r, TEXT.g, TEXT.b]);
-        assert_eq!(at(2, 1), &[TEXT.r, TEXT.g, TEXT.b]);
-        assert_eq!(at(2, 4), &[BACKGROUND.r, BACKGROUND.g, BACKGROUND.b]);
         assert_eq!(at(19, 9), &[TEXT.r, TEXT.g, TEXT.b]);
+        assert_eq!(at(15, 5), &[TEXT.r, TEXT.g, TEXT.b]);
         assert_eq!(at(14, 9), &[BACKGROUND.r, BACKGROUND.g, BACKGROUND.b]);
+    }
+
+    #[test]
+    fn caption_text_inks_its_box_and_nothing_else() {
+        let (w, h) = (220, 40);
+        let mut pixmap = Pixmap::new(w, h).unwrap();
+        let mut list = DisplayList {
+            background: Some(BACKGROUND),
+            ..Default::default()
+        };
+        let (x, y, size) = (10, 5, 20);
+        list.text("(a) Timestep t=5", x, y, size, TEXT);
+        draw_list(&mut pixmap, &list);
+        let rgba = pixmap_rgba(&pixmap);
+        let (tw, th) = (
+            font::text_width_px("(a) Timestep t=5", size) as i32,
+            font::text_height_px(size) as i32,
+        );
+        let mut inside = 0;
+        for py in 0..h as i32 {
+            for px in 0..w as i32 {
+                let k = ((py * w as i32 + px) * 4) as usize;
+                let pixel = &rgba[k..k + 4];
+                let is_background = pixel == [BACKGROUND.r, BACKGROUND.g, BACKGROUND.b, 255];
+                let in_box = (x - 1..=x + tw).contains(&px) && (y..=y + th).contains(&py);
+                if !in_box {
+                    assert!(is_background, "ink outside the text box at {px},{py}");
+                } else if pixel[..3] == [TEXT.r, TEXT.g, TEXT.b] {
+                    inside += 1;
+                }
+                assert_eq!(pixel[3], 255, "the picture stays opaque");
+            }
+        }
+        assert!(inside > 80, "{inside} fully inked pixels in the caption");
+        // Drawing again gives the same bytes.
+        let mut again = Pixmap::new(w, h).unwrap();
+        draw_list(&mut again, &list);
+        assert_eq!(again.data(), pixmap.data());
     }
 }

@@ -1,6 +1,7 @@
 //! The vector back end: the same display list written as SVG. Coordinates are printed
 //! with two decimals (a hundredth of a pixel), so output is deterministic and compact.
-//! Text uses a monospace font scaled to the pixel font's box.
+//! Text names DejaVu Sans, the typeface of the raster pictures, and is stretched to the
+//! width the raster layout gives it, so the layout holds with a fallback font too.
 
 use crate::color::Rgba;
 use crate::display_list::{DisplayList, Item};
@@ -10,10 +11,6 @@ use crate::frame::build_frame;
 use crate::options::RenderOptions;
 use crate::scene::Scene;
 use std::fmt::Write;
-
-/// SVG font size per pixel-font scale unit: the pixel font's 7 rows above the baseline
-/// are about a monospace font's cap height at 10 units.
-const SVG_FONT_SIZE_PER_SCALE: f32 = 10.0;
 
 fn fill_attrs(out: &mut String, attr: &str, c: Rgba) {
     let _ = write!(out, " {attr}=\"{}\"", c.hex());
@@ -50,13 +47,19 @@ fn escape_xml(text: &str) -> String {
 }
 
 /// One line of text as an SVG `<text>` element (top-left corner at x, y).
-pub(crate) fn text_element(out: &mut String, text: &str, x: i32, y: i32, scale: u32, color: Rgba) {
-    let baseline = y + (font::GLYPH_BASELINE * scale) as i32;
-    let size = SVG_FONT_SIZE_PER_SCALE * scale as f32;
-    let width = font::text_width_px(text, scale);
+pub(crate) fn text_element(
+    out: &mut String,
+    text: &str,
+    x: i32,
+    y: i32,
+    size_px: u32,
+    color: Rgba,
+) {
+    let baseline = y + font::line_metrics(size_px).baseline_px as i32;
+    let width = font::text_width_px(text, size_px);
     let _ = write!(
         out,
-        "<text x=\"{x}\" y=\"{baseline}\" font-family=\"DejaVu Sans Mono, Menlo, Consolas, monospace\" font-size=\"{size:.1}\" textLength=\"{width}\" lengthAdjust=\"spacingAndGlyphs\""
+        "<text x=\"{x}\" y=\"{baseline}\" font-family=\"DejaVu Sans, Verdana, sans-serif\" font-size=\"{size_px}\" textLength=\"{width}\" lengthAdjust=\"spacingAndGlyphs\""
     );
     fill_attrs(out, "fill", color);
     let _ = writeln!(out, ">{}</text>", escape_xml(text));
@@ -117,9 +120,9 @@ pub fn write_list(out: &mut String, list: &DisplayList, width_px: u32, height_px
                 text,
                 x,
                 y,
-                scale,
+                size_px,
                 color,
-            } => text_element(out, list.text_of(text), *x, *y, *scale, *color),
+            } => text_element(out, list.text_of(text), *x, *y, *size_px, *color),
         }
     }
 }
@@ -161,12 +164,14 @@ mod tests {
             list.push_point(x, y);
         }
         list.polygon(s, GOAL_BAND);
-        list.text("a<b", 2, 3, 2, TEXT);
+        list.text("a<b", 2, 3, 16, TEXT);
         let mut out = String::new();
         write_list(&mut out, &list, 20, 20);
-        assert!(out.contains("<polygon points=\"0.00,0.00 10.00,0.00 0.00,10.50\" fill=\"#32c800\" fill-opacity=\"0.275\"/>"), "{out}");
+        assert!(out.contains("<polygon points=\"0.00,0.00 10.00,0.00 0.00,10.50\" fill=\"#e69f00\" fill-opacity=\"0.314\"/>"), "{out}");
         assert!(out.contains(">a&lt;b</text>"), "{out}");
-        assert!(out.contains("y=\"17\""), "{out}");
+        let baseline = 3 + font::line_metrics(16).baseline_px;
+        assert!(out.contains(&format!("y=\"{baseline}\"")), "{out}");
+        assert!(out.contains("font-family=\"DejaVu Sans"), "{out}");
         assert!(!out.contains(&ROAD.hex()));
     }
 }

@@ -1,10 +1,10 @@
 //! Vehicles as rotated rectangles with a darker windshield band towards the front (the
-//! heading cue), trails, and the goal-lane highlight with its semi-transparent car.
+//! heading cue), trails, and the goal: the goal lane highlighted and a flag on it.
 
 use crate::color::{self, Rgba};
 use crate::display_list::DisplayList;
 use crate::road_layer::push_band;
-use crate::scene::{Role, Trail, VehicleSprite, DEFAULT_VEHICLE_LENGTH_M, DEFAULT_VEHICLE_WIDTH_M};
+use crate::scene::{Role, Trail, VehicleSprite};
 use crate::viewport::Viewport;
 use cppo_sim::math::Vec2;
 use cppo_sim::road::lane::Lane;
@@ -17,6 +17,13 @@ const WINDSHIELD_WIDTH_FRACTION: f64 = 0.8;
 /// Outline and trail widths (px).
 pub const OUTLINE_WIDTH_PX: f32 = 1.0;
 pub const TRAIL_WIDTH_PX: f32 = 2.0;
+/// The goal flag (m, so that it scales with the view like the cars): pole height, and the
+/// pennant's length and height at the top of the pole.
+const FLAG_POLE_M: f64 = 4.5;
+const FLAG_LENGTH_M: f64 = 3.2;
+const FLAG_HEIGHT_M: f64 = 2.0;
+/// Pole width (m), at least a pixel.
+const FLAG_POLE_WIDTH_M: f64 = 0.35;
 
 /// Body colour of a sprite.
 pub fn body_color(role: Role, crashed: bool) -> Rgba {
@@ -47,8 +54,7 @@ fn push_local_rect(
     start
 }
 
-/// A body with its windshield and outline. `alpha` < 255 draws a ghost (no outline).
-#[allow(clippy::too_many_arguments)]
+/// A body with its windshield and outline.
 fn push_body(
     list: &mut DisplayList,
     vp: &Viewport,
@@ -57,11 +63,10 @@ fn push_body(
     length_m: f64,
     width_m: f64,
     body: Rgba,
-    alpha: u8,
 ) {
     let (hl, hw) = (length_m / 2.0, width_m / 2.0);
     let start = push_local_rect(list, vp, center, heading, [-hl, hl], [-hw, hw]);
-    list.polygon(start, body.with_alpha(alpha));
+    list.polygon(start, body);
     let ww = hw * WINDSHIELD_WIDTH_FRACTION;
     let start = push_local_rect(
         list,
@@ -74,14 +79,9 @@ fn push_body(
         ],
         [-ww, ww],
     );
-    list.polygon(
-        start,
-        body.darker(color::WINDSHIELD_DARKEN).with_alpha(alpha),
-    );
-    if alpha == 255 {
-        let start = push_local_rect(list, vp, center, heading, [-hl, hl], [-hw, hw]);
-        list.polyline(start, color::OUTLINE, OUTLINE_WIDTH_PX, true);
-    }
+    list.polygon(start, body.darker(color::WINDSHIELD_DARKEN));
+    let start = push_local_rect(list, vp, center, heading, [-hl, hl], [-hw, hw]);
+    list.polyline(start, color::OUTLINE, OUTLINE_WIDTH_PX, true);
 }
 
 pub fn push_vehicle(list: &mut DisplayList, vp: &Viewport, v: &VehicleSprite) {
@@ -93,7 +93,6 @@ pub fn push_vehicle(list: &mut DisplayList, vp: &Viewport, v: &VehicleSprite) {
         v.length_m,
         v.width_m,
         body_color(v.role, v.crashed),
-        255,
     );
 }
 
@@ -111,8 +110,9 @@ pub fn push_trail(list: &mut DisplayList, vp: &Viewport, trail: &Trail) {
     );
 }
 
-/// The goal lane in translucent green, and a semi-transparent car at `marker_s_m` along
-/// it (kept on the lane), as the paper's Fig. 1 marks the goal.
+/// The goal lane in translucent orange, and a flag standing at `marker_s_m` along it (kept
+/// on the lane). The flag is upright in the picture whatever the lane's direction, and no
+/// vehicle has its colour or shape.
 pub fn push_goal(list: &mut DisplayList, vp: &Viewport, lane: &Lane, marker_s_m: f64, step_m: f64) {
     let half = lane.width_m / 2.0;
     push_band(
@@ -126,21 +126,41 @@ pub fn push_goal(list: &mut DisplayList, vp: &Viewport, lane: &Lane, marker_s_m:
         step_m,
         color::GOAL_BAND,
     );
-    let hl = DEFAULT_VEHICLE_LENGTH_M / 2.0;
-    let s = if lane.length_m > 2.0 * hl {
-        marker_s_m.clamp(hl, lane.length_m - hl)
-    } else {
-        lane.length_m / 2.0
-    };
-    push_body(
-        list,
-        vp,
-        lane.position(s, 0.0),
-        lane.heading_at(s),
-        DEFAULT_VEHICLE_LENGTH_M,
-        DEFAULT_VEHICLE_WIDTH_M,
-        color::EGO,
-        color::GOAL_GHOST.a,
+    let s = marker_s_m.clamp(0.0, lane.length_m.max(0.0));
+    let (x, y) = vp.world_to_px(lane.position(s, 0.0));
+    push_flag(list, x, y, vp.scale_px_per_m);
+}
+
+/// A flag whose pole stands on picture point (x, y) (px), sized at `px_per_m`.
+pub fn push_flag(list: &mut DisplayList, x: f64, y: f64, px_per_m: f64) {
+    let pole = FLAG_POLE_M * px_per_m;
+    let (length, height) = (FLAG_LENGTH_M * px_per_m, FLAG_HEIGHT_M * px_per_m);
+    let start = list.begin();
+    for (px, py) in [
+        (x, y - pole),
+        (x + length, y - pole + height / 2.0),
+        (x, y - pole + height),
+    ] {
+        list.push_point(px, py);
+    }
+    list.polygon(start, color::GOAL);
+    let start = list.begin();
+    for (px, py) in [
+        (x, y - pole),
+        (x + length, y - pole + height / 2.0),
+        (x, y - pole + height),
+    ] {
+        list.push_point(px, py);
+    }
+    list.polyline(start, color::GOAL_POLE, OUTLINE_WIDTH_PX, true);
+    let start = list.begin();
+    list.push_point(x, y);
+    list.push_point(x, y - pole);
+    list.polyline(
+        start,
+        color::GOAL_POLE,
+        (FLAG_POLE_WIDTH_M * px_per_m).max(1.0) as f32,
+        false,
     );
 }
 

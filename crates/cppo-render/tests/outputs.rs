@@ -4,8 +4,8 @@
 #[path = "support/synthetic_episode.rs"]
 mod synthetic_episode;
 
-use cppo_render::color;
 use cppo_render::gif_encoder::render_gif;
+use cppo_render::{color, font, legend};
 use cppo_render::{
     render_panels, render_panels_svg, render_png, render_rgba, render_svg, timestep_captions,
     GifEncoder, GifOptions, PanelOptions, RenderError, RenderOptions, Role, Scene, VehicleSprite,
@@ -288,7 +288,13 @@ fn panels_make_one_captioned_row() {
     );
     let figure = tiny_skia::Pixmap::decode_png(&png).unwrap();
     assert_eq!(figure.width(), 4 * 200 + 5 * 12);
-    assert_eq!(figure.height(), 2 * 12 + 160 + 8 + 24);
+    let caption_h = font::text_height_px(panel.caption_font_px) as usize;
+    let legend_font = legend::fitted_font_px(figure.width(), panel.caption_font_px * 4 / 5, 6);
+    let legend_h = legend::legend_height_px(legend_font) as usize;
+    assert_eq!(
+        figure.height() as usize,
+        2 * 12 + 160 + 8 + caption_h + 8 + legend_h
+    );
     // Each panel is the frame itself, pixel for pixel.
     let frame = render_rgba(&picked[2], &opts).unwrap();
     let x0 = 12 + 2 * (200 + 12);
@@ -301,7 +307,7 @@ fn panels_make_one_captioned_row() {
     }
     // Caption text sits below each panel.
     let text = color::TEXT;
-    let caption_rows = (12 + 160 + 8)..(12 + 160 + 8 + 24);
+    let caption_rows = (12 + 160 + 8)..(12 + 160 + 8 + caption_h);
     for p in 0..4 {
         let xs = (12 + p * 212)..(12 + p * 212 + 200);
         let ink = caption_rows
@@ -316,6 +322,48 @@ fn panels_make_one_captioned_row() {
     let svg = render_panels_svg(&picked, &captions, &opts, &panel).unwrap();
     assert_eq!(svg.matches("<svg x=").count(), 4);
     assert!(svg.contains(">(c) Timestep t=35</text>"));
+    assert!(svg.contains(">ego vehicle</text>") && svg.contains(">crashed</text>"));
+}
+
+#[test]
+fn panel_legend_shows_every_colour_and_can_be_left_out() {
+    let network = RoadNetwork::intersection(2);
+    let scenes = synthetic_episode::episode(&network, 10);
+    let steps = [1, 3, 6, 9];
+    let picked: Vec<Scene> = steps.iter().map(|&s| scenes[s].clone()).collect();
+    let captions = timestep_captions(&steps);
+    let opts = small();
+    let panel = PanelOptions::default();
+    let png = render_panels(&picked, &captions, &opts, &panel).unwrap();
+    let figure = tiny_skia::Pixmap::decode_png(&png).unwrap();
+    let legend_top = 12 + 160 + 8 + font::text_height_px(panel.caption_font_px) as usize + 8;
+    let w = figure.width() as usize;
+    let legend_rows: Vec<&[u8]> = (legend_top..figure.height() as usize - 12)
+        .flat_map(|y| (0..w).map(move |x| (y * w + x) * 4))
+        .map(|k| &figure.data()[k..k + 3])
+        .collect();
+    for c in [
+        color::EGO,
+        color::OTHER,
+        color::CRASHED,
+        color::GOAL,
+        color::TEXT,
+    ] {
+        let n = legend_rows
+            .iter()
+            .filter(|p| **p == [c.r, c.g, c.b])
+            .count();
+        assert!(n >= 5, "legend has {n} pixels of {c:?}");
+    }
+    let bare = PanelOptions {
+        legend: false,
+        ..panel
+    };
+    let png = render_panels(&picked, &captions, &opts, &bare).unwrap();
+    let plain = tiny_skia::Pixmap::decode_png(&png).unwrap();
+    assert_eq!(plain.height() as usize, legend_top - 8 + 12);
+    let svg = render_panels_svg(&picked, &captions, &opts, &bare).unwrap();
+    assert!(!svg.contains("ego vehicle"));
 }
 
 #[test]

@@ -130,7 +130,7 @@ fn ego_is_drawn_on_top() {
 }
 
 #[test]
-fn goal_lane_is_translucent_green_with_a_ghost_car() {
+fn goal_lane_is_translucent_orange_with_a_flag() {
     let network = RoadNetwork::intersection(2);
     let mut scene = Scene::new(&network);
     scene.goal_lane = Some(find_lane(&network, "il1", "o1", 0));
@@ -147,13 +147,13 @@ fn goal_lane_is_translucent_green_with_a_ghost_car() {
         "{:?} vs {band:?}",
         at(-55.0, -2.0)
     );
-    // Ghost car at s = 25 m: x = −15 − 25 = −40; its body behind the windshield.
-    let ghost = color::GOAL_GHOST.over(band);
-    assert!(
-        close(at(-39.0, -2.0), ghost, 2),
-        "{:?} vs {ghost:?}",
-        at(-39.0, -2.0)
-    );
+    // The flag at s = 25 m: its pole stands at x = −15 − 25 = −40 and rises 4.5 m up the
+    // picture; the pennant flies to the right of its top. Nothing at the foot looks like a
+    // car: the lane there is just the band.
+    assert_eq!(at(-39.0, -5.5), color::GOAL);
+    assert_eq!(at(-40.0, -4.0), color::GOAL_POLE);
+    assert!(close(at(-38.0, -2.0), band, 2), "{:?}", at(-38.0, -2.0));
+    assert_ne!(at(-39.0, -5.5), color::EGO);
     // The opposite lane of the same road is not highlighted.
     assert_eq!(at(-55.0, -6.0), color::ROAD);
     // Without show_goal, nothing.
