@@ -5,6 +5,7 @@
 use crate::config::task_config;
 use crate::errors::{experiment_error, guard};
 use crate::policy::Policy;
+use crate::threads::run_with_threads;
 use cppo_experiments::evaluation::{
     evaluate_batch_policy, evaluate_driver, evaluate_policy, BatchEvalError, DriverSpec,
 };
@@ -59,9 +60,10 @@ fn call_policy(act: &Py<PyAny>, obs: &[f32], rows: usize, actions: &mut [u32]) -
 ///
 /// `policy`: "rule", "random", a policy directory, a loaded `Policy`, or a callable
 /// (`act(obs) -> actions`, int64, one per row). `config` replaces the task (a policy's own
-/// task otherwise, the default task for drivers and callables).
+/// task otherwise, the default task for drivers and callables). `threads` sizes a pool of
+/// its own for a policy or driver (a callable runs on the calling thread).
 #[pyfunction]
-#[pyo3(signature = (policy, vehicles, episodes, seed, config = None, label = None))]
+#[pyo3(signature = (policy, vehicles, episodes, seed, config = None, label = None, threads = None))]
 pub fn evaluate(
     py: Python<'_>,
     policy: &Bound<'_, PyAny>,
@@ -70,6 +72,7 @@ pub fn evaluate(
     seed: u64,
     config: Option<&Bound<'_, PyAny>>,
     label: Option<String>,
+    threads: Option<usize>,
 ) -> PyResult<String> {
     guard(|| {
         check_counts(&vehicles, episodes)?;
@@ -85,7 +88,11 @@ pub fn evaluate(
             drop(p);
             let report = py
                 .allow_threads(|| {
-                    guard_rust(|| evaluate_policy(&inner, &task, &vehicles, episodes, seed, &label))
+                    guard(|| {
+                        run_with_threads(threads, || {
+                            evaluate_policy(&inner, &task, &vehicles, episodes, seed, &label)
+                        })
+                    })
                 })?
                 .map_err(experiment_error)?;
             return Ok(report.to_json());
@@ -124,7 +131,11 @@ pub fn evaluate(
         };
         let report = py
             .allow_threads(|| {
-                guard_rust(|| evaluate_driver(&spec, task.as_ref(), &vehicles, episodes, seed))
+                guard(|| {
+                    run_with_threads(threads, || {
+                        evaluate_driver(&spec, task.as_ref(), &vehicles, episodes, seed)
+                    })
+                })
             })?
             .map_err(experiment_error)?;
         Ok(report.to_json())

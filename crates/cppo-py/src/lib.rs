@@ -19,6 +19,7 @@ mod frame;
 mod policy;
 mod stock_env;
 mod task_env;
+mod threads;
 mod train;
 mod vector_env;
 

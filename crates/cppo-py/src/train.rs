@@ -5,6 +5,7 @@
 
 use crate::config::to_toml;
 use crate::errors::{experiment_error, guard};
+use crate::threads::run_with_threads;
 use cppo_experiments::experiment_config::merge_tables;
 use cppo_experiments::training_run::{
     resume as resume_run, train as train_run, RunObserver, RunOptions, EXPERIMENT_FILE,
@@ -148,7 +149,7 @@ impl RunObserver for PyObserver {
 
 /// Train a method into `out` (see the Python `cppo.train`); returns the run summary as JSON.
 #[pyfunction]
-#[pyo3(signature = (out, method = None, config = None, overrides = None, seed = None, quick = false, max_updates = None, resume = false, progress = None))]
+#[pyo3(signature = (out, method = None, config = None, overrides = None, seed = None, quick = false, max_updates = None, resume = false, progress = None, threads = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn train(
     py: Python<'_>,
@@ -161,6 +162,7 @@ pub fn train(
     max_updates: Option<u64>,
     resume: bool,
     progress: Option<Py<PyAny>>,
+    threads: Option<usize>,
 ) -> PyResult<String> {
     guard(|| {
         let opts = RunOptions {
@@ -187,10 +189,12 @@ pub fn train(
         };
         let result = py.allow_threads(|| {
             guard(|| {
-                Ok(if continuing {
-                    resume_run(&out, &opts, &mut observer)
-                } else {
-                    train_run(&cfg, &out, &opts, &mut observer)
+                run_with_threads(threads, || {
+                    if continuing {
+                        resume_run(&out, &opts, &mut observer)
+                    } else {
+                        train_run(&cfg, &out, &opts, &mut observer)
+                    }
                 })
             })
         })?;

@@ -8,6 +8,7 @@
 
 use crate::config::task_config;
 use crate::errors::{config_error, env_error, guard};
+use crate::threads::pool_of;
 use cppo_env::batched::BatchedEnv as RustBatchedEnv;
 use cppo_env::reward::RewardTerms;
 use numpy::ndarray::{ArrayView1, ArrayView2};
@@ -38,49 +39,6 @@ pub struct BatchedEnv {
     reward_terms: Vec<f64>,
     episode_return: Vec<f64>,
     episode_length: Vec<u32>,
-}
-
-thread_local! {
-    /// A pool that this thread itself belongs to (rayon's `use_current_thread`), by size: a
-    /// step called from this thread then runs part of the work here instead of handing all
-    /// of it to the pool and sleeping until it is done. A thread belongs to one pool at most,
-    /// and the pool lives as long as the thread, so it is never dropped under a worker.
-    static OWN_POOL: std::cell::RefCell<Option<(usize, Arc<rayon::ThreadPool>)>> =
-        const { std::cell::RefCell::new(None) };
-}
-
-/// A pool of `threads` threads, the calling thread among them where possible.
-fn pool_of(threads: usize) -> Result<Arc<rayon::ThreadPool>, rayon::ThreadPoolBuildError> {
-    OWN_POOL.with(|own| {
-        let mut own = own.borrow_mut();
-        match &*own {
-            Some((n, pool)) if *n == threads => return Ok(pool.clone()),
-            Some(_) => {
-                // This thread is in a pool of another size already: a plain pool.
-                return rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .map(Arc::new);
-            }
-            None => {}
-        }
-        let pool = match rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .use_current_thread()
-            .build()
-        {
-            Ok(p) => Arc::new(p),
-            // Already a worker of another pool (rayon's own, say): a plain pool.
-            Err(_) => {
-                return rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .map(Arc::new)
-            }
-        };
-        *own = Some((threads, pool.clone()));
-        Ok(pool)
-    })
 }
 
 /// A NumPy array viewing `data` (shape `[rows, cols]`), kept alive by `owner`.

@@ -148,6 +148,7 @@ def evaluate(
     seed: int,
     config: ConfigLike = None,
     label: str | None = None,
+    threads: int | None = None,
 ) -> str:
     """The ``cppo eval --json`` report, as JSON text."""
 
@@ -161,6 +162,7 @@ def train(
     max_updates: int | None = None,
     resume: bool = False,
     progress: Callable[[dict[str, Any]], None] | None = None,
+    threads: int | None = None,
 ) -> str:
     """Train into ``out``; the run summary as JSON text."""
 

@@ -43,6 +43,7 @@ def evaluate(
     seed: int = 0,
     config: dict[str, Any] | str | None = None,
     label: str | None = None,
+    threads: int | None = None,
 ) -> dict[str, Any]:
     """Outcome rates of ``policy`` at each N_sv in ``vehicles``: ``episodes`` episodes per
     count, on evaluation seeds derived from ``seed`` that no training run uses — exactly the
@@ -61,6 +62,9 @@ def evaluate(
         config: the task (a dict, a TOML path); by default a policy's own training task, the
             default task otherwise.
         label: the ``driver`` field of the report.
+        threads: threads for a policy or driver (None: one per core, or
+            ``RAYON_NUM_THREADS``); the report is the same for any count. A callable runs on
+            the calling thread.
 
     Returns:
         The report of ``cppo eval --json``: ``driver``, ``seed``, ``rows`` (per N_sv:
@@ -82,5 +86,7 @@ def evaluate(
         target = _batch_callable(policy)
         if label is None:
             label = getattr(policy, "__qualname__", None) or type(policy).__name__
-    text = _core.evaluate(target, counts, int(episodes), int(seed), config, label)
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)):
+        raise TypeError(f"threads: expected an integer, got {threads!r}")
+    text = _core.evaluate(target, counts, int(episodes), int(seed), config, label, threads)
     return json.loads(text)

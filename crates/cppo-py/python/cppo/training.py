@@ -79,6 +79,7 @@ def train(
     max_updates: int | None = None,
     resume: bool = True,
     progress: bool | Callable[[dict[str, Any]], None] = True,
+    threads: int | None = None,
 ) -> dict[str, Any]:
     """Train one method, as ``cppo train`` does, with the interpreter released.
 
@@ -98,6 +99,8 @@ def train(
             terminal), False for none, or a callable receiving a dict after every update
             (``episodes``, ``total_episodes``, ``updates``, ``env_steps``, ``stage``,
             ``success_rate``).
+        threads: trainer threads (None: one per core, or ``RAYON_NUM_THREADS``). Results
+            are the same for any count; set it where runs share a machine.
 
     Ctrl-C stops the run after saving a checkpoint and raises ``KeyboardInterrupt``; calling
     ``train`` again with the same ``out`` continues it bit-identically.
@@ -132,6 +135,7 @@ def train(
             max_updates,
             resume,
             callback,
+            threads,
         )
     finally:
         if bar is not None:
