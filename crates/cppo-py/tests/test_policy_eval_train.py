@@ -154,3 +154,20 @@ def test_ctrl_c_stops_training_after_a_checkpoint_and_the_run_resumes(tmp_path):
     assert (out / "checkpoint").is_dir(), "the run left a checkpoint"
     summary = cppo.train(out=out, max_updates=6, progress=False)
     assert summary["updates"] == 6 and not summary["completed"]
+
+
+def test_threads_do_not_change_evaluation_or_training(trained_run, tmp_path):
+    import cppo
+
+    policy = trained_run / "pi3"
+    one = cppo.evaluate(policy, vehicles=[0, 4], episodes=12, seed=3, threads=1)
+    two = cppo.evaluate(policy, vehicles=[0, 4], episodes=12, seed=3, threads=2)
+    assert one == two
+    a = cppo.train("ppo_eps0.25", seed=1, out=tmp_path / "a", quick=True, progress=False, threads=1)
+    b = cppo.train("ppo_eps0.25", seed=1, out=tmp_path / "b", quick=True, progress=False, threads=2)
+    assert (tmp_path / "a" / "updates.csv").read_text().split("\n")[1].split(",")[:20] == (
+        tmp_path / "b" / "updates.csv"
+    ).read_text().split("\n")[1].split(",")[:20]
+    assert a["episodes"] == b["episodes"] and a["env_steps"] == b["env_steps"]
+    with pytest.raises(ValueError, match="threads: expected at least 1"):
+        cppo.evaluate(policy, vehicles=[0], episodes=1, seed=0, threads=0)
