@@ -43,7 +43,7 @@ pub fn make_driver(spec: &DriverSpec, task: &TaskConfig) -> Result<Box<dyn Drive
 
 fn write_file(dir: &Path, name: &str, text: &str) -> Result<(), CliError> {
     let path = dir.join(name);
-    std::fs::write(&path, text)
+    cppo_io::write_atomic(&path, text.as_bytes())
         .map_err(|e| CliError::runtime(format!("{}: cannot write: {e}", path.display())))
 }
 

@@ -458,37 +458,9 @@ fn check_positive(field: &str, v: f64) -> Result<(), ConfigError> {
     Ok(())
 }
 
-/// "line L, column C: `the line`" (1-based) of byte `offset` of `text`: the line names the
-/// key where a syntax error has no field path.
-pub fn line_column(text: &str, offset: usize) -> String {
-    let offset = offset.min(text.len());
-    let before = &text.as_bytes()[..offset];
-    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
-    let column = before.iter().rev().take_while(|&&b| b != b'\n').count() + 1;
-    let source: String = text
-        .lines()
-        .nth(line - 1)
-        .unwrap_or("")
-        .trim()
-        .chars()
-        .take(80)
-        .collect();
-    if source.is_empty() {
-        format!("line {line}, column {column}")
-    } else {
-        format!("line {line}, column {column}: `{source}`")
-    }
-}
-
-/// A parser message on one line.
-pub fn one_line(message: &str) -> String {
-    message
-        .trim()
-        .split('\n')
-        .map(str::trim)
-        .collect::<Vec<_>>()
-        .join("; ")
-}
+// The TOML error formatter lives in `cppo_io::toml_error`, shared by every config kind; it is
+// re-exported here for the Python binding's stock-environment config.
+pub use cppo_io::toml_error::{line_column, one_line};
 
 /// Smallest `traffic.min_spacing_m` (m): the spawn search walks the 100 m approach in steps
 /// of the spacing, and closer than a fifth of a vehicle length is a collision anyway.
@@ -548,26 +520,11 @@ impl TaskConfig {
 
     /// Parse TOML text; `origin` names the source in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<TaskConfig, ConfigError> {
-        // The path of the bad field (`simulation.duration_s`) for type and missing-key
-        // errors, whose messages do not name it.
-        let cfg: TaskConfig = serde_path_to_error::deserialize(toml::Deserializer::new(text))
-            .map_err(|e| {
-                let field = e.path().to_string();
-                let e = e.into_inner();
-                let at = e
-                    .span()
-                    .map(|s| format!(" ({})", line_column(text, s.start)))
-                    .unwrap_or_default();
-                let field = if field.is_empty() || field == "." {
-                    String::new()
-                } else {
-                    format!("field `{field}`: ")
-                };
-                ConfigError::Parse {
-                    path: origin.to_string(),
-                    message: format!("{field}{}{at}", one_line(e.message())),
-                }
-            })?;
+        // The path of the bad field (`simulation.duration_s`), line and column.
+        let cfg: TaskConfig = cppo_io::toml_error::parse(text).map_err(|e| ConfigError::Parse {
+            path: origin.to_string(),
+            message: e.to_string(),
+        })?;
         cfg.validate().map_err(|e| e.in_file(origin))?;
         Ok(cfg)
     }

@@ -108,13 +108,14 @@ pub fn load_policy(dir: &Path, task: &TaskConfig) -> Result<Policy, ExperimentEr
         ));
     }
     if !dir.join(cppo_ppo::checkpoint::META_FILE).exists()
-        && dir.join(crate::training_run::EXPERIMENT_FILE).exists()
+        && dir.join(crate::run_dir::EXPERIMENT_FILE).exists()
     {
         let last = std::fs::read_dir(dir)
             .map_err(ExperimentError::io(dir))?
             .filter_map(|e| e.ok()?.file_name().into_string().ok())
-            .filter(|n| n.starts_with("pi") && n[2..].parse::<u32>().is_ok())
-            .max_by_key(|n| n[2..].parse::<u32>().unwrap_or(0));
+            .filter_map(|n| Some((crate::run_dir::parse_stage_policy_dir(&n)?, n)))
+            .max()
+            .map(|(_, n)| n);
         return Err(ExperimentError::config(
             dir.display().to_string(),
             match last {
@@ -342,7 +343,7 @@ impl EvalReport {
             ("eval.json", self.to_json()),
         ] {
             let path = dir.join(name);
-            crate::training_run::write_text(&path, &text)?;
+            crate::run_dir::write_text(&path, &text)?;
         }
         Ok(())
     }
@@ -650,7 +651,7 @@ mod tests {
     #[test]
     fn a_run_directory_points_to_its_policy() {
         let dir = tempfile::tempdir().unwrap();
-        std::fs::write(dir.path().join(crate::training_run::EXPERIMENT_FILE), "").unwrap();
+        std::fs::write(dir.path().join(crate::run_dir::EXPERIMENT_FILE), "").unwrap();
         std::fs::create_dir(dir.path().join("pi1")).unwrap();
         std::fs::create_dir(dir.path().join("pi3")).unwrap();
         let err = load_policy(dir.path(), &TaskConfig::default()).unwrap_err();

@@ -30,6 +30,7 @@
 pub use crate::curriculum::{ClipStep, CurriculumConfig, PromotionRule, StageClip, StageConfig};
 use crate::error::{field_error as bad, ExperimentError};
 use cppo_env::config::{TaskConfig, MAX_SURROUNDING_VEHICLES};
+use cppo_io::toml_error;
 use cppo_ppo::PpoConfig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -110,15 +111,6 @@ pub fn merge_tables(base: &mut toml::Table, over: toml::Table) {
     }
 }
 
-/// A TOML syntax error with its line and column.
-fn syntax_error(e: &toml::de::Error, text: &str) -> String {
-    let at = e
-        .span()
-        .map(|s| format!(" ({})", cppo_env::config::line_column(text, s.start)))
-        .unwrap_or_default();
-    format!("{}{at}", cppo_env::config::one_line(e.message()))
-}
-
 impl ExperimentConfig {
     /// Parses TOML `text`; `origin` names the source in errors and `base_dir` resolves
     /// `task_file`. The result is validated.
@@ -127,9 +119,8 @@ impl ExperimentConfig {
         origin: &str,
         base_dir: Option<&Path>,
     ) -> Result<ExperimentConfig, ExperimentError> {
-        let mut root: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            ExperimentError::config(origin, syntax_error(&e, text))
-        })?;
+        let mut root = toml_error::parse_table(text)
+            .map_err(|e| ExperimentError::config(origin, e.to_string()))?;
         if root
             .get("ppo")
             .and_then(|p| p.as_table())
@@ -155,29 +146,17 @@ impl ExperimentConfig {
             // Parse and validate on its own first, so errors name the task file.
             TaskConfig::from_toml_str(&task_text, &task_origin)
                 .map_err(|e| ExperimentError::task(e, &task_origin))?;
-            let mut task: toml::Table = task_text.parse().map_err(|e: toml::de::Error| {
-                ExperimentError::config(&task_origin, e.message().trim())
-            })?;
+            let mut task = toml_error::parse_table(&task_text)
+                .map_err(|e| ExperimentError::config(&task_origin, e.to_string()))?;
             if let Some(toml::Value::Table(inline)) = root.remove("task") {
                 merge_tables(&mut task, inline);
             }
             root.insert("task".into(), toml::Value::Table(task));
         }
-        // The path of the bad field (`ppo.epochs`) for type and missing-key errors, whose
-        // messages do not name it.
-        let cfg: ExperimentConfig = serde_path_to_error::deserialize(toml::Value::Table(root))
-            .map_err(|e| {
-                let field = e.path().to_string();
-                let message = cppo_env::config::one_line(e.into_inner().message());
-                ExperimentError::config(
-                    origin,
-                    if field.is_empty() || field == "." {
-                        message
-                    } else {
-                        format!("field `{field}`: {message}")
-                    },
-                )
-            })?;
+        // The path of the bad field (`ppo.epochs`); the table merges the task file into the
+        // experiment file, so there is no one text to give a line in.
+        let cfg: ExperimentConfig = toml_error::from_table(root)
+            .map_err(|e| ExperimentError::config(origin, e.to_string()))?;
         cfg.validated(origin)
     }
 

@@ -7,8 +7,10 @@
 //!   ε) and the stage switch;
 //! * [`experiment_config`] and [`method`]: typed run configs, the CPPO curriculum and the
 //!   PPO₁ / PPO₂ baselines;
-//! * [`training_run`]: the curriculum loop (Algorithm 1) with metrics CSVs, per-stage
-//!   policies π1, π2, π3, validation, checkpoints and bit-identical resume;
+//! * [`training_run`]: the curriculum loop (Algorithm 1) with per-stage policies π1, π2, π3,
+//!   validation, checkpoints and bit-identical resume; [`run_dir`] (the run directory's
+//!   layout, state files and checkpoint swap), [`run_logs`] (the metrics CSVs) and
+//!   [`run_progress`] (a bar on a terminal, plain lines in logs);
 //! * [`evaluation`]: outcome rates with Wilson intervals per N_sv, as Markdown, CSV, JSON;
 //! * [`reproduce`]: trains every method for K seeds, evaluates them and the rule-based
 //!   driver, and writes the report, figures and `results.json`.
@@ -26,6 +28,9 @@ pub mod paper;
 pub mod report;
 pub mod reproduce;
 pub mod results;
+pub mod run_dir;
+pub mod run_logs;
+pub mod run_progress;
 pub mod task_vec_env;
 pub mod training_run;
 

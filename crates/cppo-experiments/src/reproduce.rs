@@ -157,8 +157,8 @@ impl ReproduceConfig {
         let origin = path.display().to_string();
         let text = std::fs::read_to_string(path)
             .map_err(|e| ExperimentError::config(&origin, format!("cannot read: {e}")))?;
-        let cfg: ReproduceConfig = toml::from_str(&text)
-            .map_err(|e| ExperimentError::config(&origin, e.message().trim()))?;
+        let cfg: ReproduceConfig = cppo_io::toml_error::parse(&text)
+            .map_err(|e| ExperimentError::config(&origin, e.to_string()))?;
         cfg.validate()
             .map_err(|m| ExperimentError::config(&origin, m))?;
         Ok(cfg)

@@ -1,172 +1,31 @@
-//! One training run: the curriculum loop (Algorithm 1 of the paper) with its metrics files,
-//! per-stage policies, validation, checkpoints and bit-identical resume.
-//!
-//! A run directory holds:
-//!
-//! | file | contents |
-//! |---|---|
-//! | `experiment.toml` | the resolved [`ExperimentConfig`] |
-//! | `task.toml` | the resolved task config (the last stage's traffic) |
-//! | `episodes.csv` | one row per finished training episode: `episode` (1-based), update, global step, `stage` (0-based), env, return, length, outcome code (0 success, 1 collision, 2 time-out, 3 off-road), N_car, N_sv, episode time |
-//! | `updates.csv` | one row per PPO update: the trainer's metrics (`rate_*` outcome shares, losses, KL, ε, ...), `episodes_in_stage`, and cumulative training seconds `wall_train_s` |
-//! | `validation.csv` | greedy evaluation during training: mean success/collision/time-out/off-road % over the validation vehicle counts, success % per count, `wall_train_s` |
-//! | `pi1/`, `pi2/`, … | the policy at the end of each stage (a full checkpoint, usable with `eval --policy`), with the stage's `task.toml` and the run's `experiment.toml` |
-//! | `checkpoint/` | the latest resumable checkpoint and `run_state.json` (assembled in `checkpoint.tmp/` and swapped in by renames, so a crash leaves a complete one; see `save_run_checkpoint`) |
-//! | `summary.json` | [`RunSummary`] |
-//!
-//! Columns whose names start with `wall_` depend on the machine; every other column is a
-//! deterministic function of the config and seed. Validation runs outside the training
-//! clock: `wall_train_s` counts rollouts, updates, logging and checkpoints only.
+//! One training run: the curriculum loop (Algorithm 1 of the paper) over the stages of
+//! [`crate::curriculum`], with validation, per-stage policies, checkpoints and
+//! bit-identical resume. The run directory's layout and checkpoint swap are in
+//! [`crate::run_dir`], the metrics files in [`crate::run_logs`], the progress display in
+//! [`crate::run_progress`].
 
 pub use crate::curriculum::StageEndReason;
 use crate::curriculum::{PromotionWindow, StageConfig};
 use crate::error::ExperimentError;
 use crate::evaluation::{evaluate_policy, POLICY_TASK_FILE};
 use crate::experiment_config::ExperimentConfig;
-use crate::task_vec_env::TaskVecEnv;
-use cppo_env::config::CountRange;
-use cppo_ppo::checkpoint::write_atomic;
-use cppo_ppo::{
-    load_trainer, CsvLog, EpisodeRecord, Policy, Trainer, UpdateMetrics, UpdateReport, VecEnv,
+use crate::run_dir::{
+    read_run_state, recover_checkpoint, save_run_checkpoint, truncate_csv, CsvRows,
 };
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use serde::{Deserialize, Serialize};
-use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+// The run directory's names and types, under the paths callers have used.
+pub(crate) use crate::run_dir::write_text;
+pub use crate::run_dir::{
+    has_resumable_checkpoint, read_summary, stage_policy_dir, RunState, RunSummary, StageSummary,
+    CHECKPOINT_DIR, CHECKPOINT_OLD_DIR, CHECKPOINT_TMP_DIR, EPISODES_CSV, EXPERIMENT_FILE,
+    RUN_STATE_FILE, SUMMARY_FILE, TASK_FILE, UPDATES_CSV, VALIDATION_CSV,
+};
+use crate::run_logs::Logs;
+pub use crate::run_logs::ValidationPoint;
+use crate::run_progress::{Progress, Status};
+use crate::task_vec_env::TaskVecEnv;
+use cppo_ppo::{load_trainer, Policy, Trainer, UpdateReport, VecEnv};
+use std::path::Path;
 use std::time::Instant;
-
-/// Resolved experiment config of a run.
-pub const EXPERIMENT_FILE: &str = "experiment.toml";
-/// Resolved task config of a run.
-pub const TASK_FILE: &str = "task.toml";
-/// Per-episode metrics.
-pub const EPISODES_CSV: &str = "episodes.csv";
-/// Per-update metrics.
-pub const UPDATES_CSV: &str = "updates.csv";
-/// Validation during training.
-pub const VALIDATION_CSV: &str = "validation.csv";
-/// The resumable checkpoint.
-pub const CHECKPOINT_DIR: &str = "checkpoint";
-/// Where a new checkpoint is assembled before it replaces [`CHECKPOINT_DIR`].
-pub const CHECKPOINT_TMP_DIR: &str = "checkpoint.tmp";
-/// The previous checkpoint while the new one is moved in.
-pub const CHECKPOINT_OLD_DIR: &str = "checkpoint.old";
-/// Curriculum state beside the checkpoint.
-pub const RUN_STATE_FILE: &str = "run_state.json";
-/// Summary of a finished run.
-pub const SUMMARY_FILE: &str = "summary.json";
-
-/// Directory name of the policy saved at the end of stage `stage` (0-based): `pi1`, `pi2`, ...
-pub fn stage_policy_dir(stage: usize) -> String {
-    format!("pi{}", stage + 1)
-}
-
-/// One finished stage.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StageSummary {
-    /// Stage label.
-    pub name: String,
-    /// Its traffic.
-    pub vehicles: CountRange,
-    /// Finished episodes before the stage (the switch is marked at this episode).
-    pub start_episode: u64,
-    /// Finished episodes at its end.
-    pub end_episode: u64,
-    /// Environment steps in the stage.
-    pub env_steps: u64,
-    /// Why it ended.
-    pub end_reason: StageEndReason,
-    /// Training seconds at its end.
-    pub wall_train_s: f64,
-    /// Its policy directory, relative to the run directory.
-    pub policy: String,
-}
-
-/// A point of validation during training.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ValidationPoint {
-    /// Updates done.
-    pub update: u64,
-    /// Environment steps done.
-    pub global_step: u64,
-    /// Finished training episodes.
-    pub episodes_total: u64,
-    /// Stage (0-based).
-    pub stage: usize,
-    /// Mean success rate over the validation vehicle counts (%).
-    pub success: f64,
-    /// Mean collision rate (%).
-    pub collision: f64,
-    /// Mean time-out rate (%).
-    pub timeout: f64,
-    /// Mean off-road rate (%).
-    pub offroad: f64,
-    /// Success rate per validation vehicle count (%).
-    pub success_by_n_sv: Vec<f64>,
-    /// Training seconds at this point.
-    pub wall_train_s: f64,
-}
-
-/// Row counts of the metrics files at a checkpoint (a resume truncates to them).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub struct CsvRows {
-    /// Rows of `episodes.csv`.
-    pub episodes: u64,
-    /// Rows of `updates.csv`.
-    pub updates: u64,
-    /// Rows of `validation.csv`.
-    pub validation: u64,
-}
-
-/// Curriculum state saved with every checkpoint.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunState {
-    /// Updates done (must equal the checkpoint's).
-    pub updates: u64,
-    /// Current stage (0-based).
-    pub stage: usize,
-    /// Finished episodes in all stages.
-    pub episodes_total: u64,
-    /// Finished episodes in the current stage.
-    pub episodes_in_stage: u64,
-    /// Outcome codes of the current stage's most recent episodes (promotion window).
-    pub recent_outcomes: Vec<u8>,
-    /// Finished stages.
-    pub stages_done: Vec<StageSummary>,
-    /// Training seconds so far.
-    pub wall_train_s: f64,
-    /// Validation seconds so far.
-    pub wall_validation_s: f64,
-    /// Metrics rows written.
-    pub rows: CsvRows,
-    /// Whether the last stage has ended.
-    pub finished: bool,
-}
-
-/// What a run produced.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunSummary {
-    /// Method label.
-    pub method: String,
-    /// Run seed.
-    pub seed: u64,
-    /// Whether every stage finished (false when stopped early by `stop_after_updates`).
-    pub completed: bool,
-    /// Training seconds (rollouts, updates, logging, checkpoints; not validation).
-    pub train_seconds: f64,
-    /// Seconds of validation during training.
-    pub validation_seconds: f64,
-    /// Finished training episodes.
-    pub episodes: u64,
-    /// Environment steps.
-    pub env_steps: u64,
-    /// PPO updates.
-    pub updates: u64,
-    /// The finished stages.
-    pub stages: Vec<StageSummary>,
-    /// The last stage's policy directory (absolute when the run directory could be resolved).
-    pub final_policy: PathBuf,
-}
 
 /// Hooks into a run (tests use them to check the curriculum's carry-over).
 pub trait RunObserver {
@@ -189,191 +48,17 @@ impl RunObserver for NoObserver {}
 /// How to run.
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
-    /// Draw a progress bar on stderr (only when it is a terminal).
+    /// Show progress on stderr: a bar on a terminal, otherwise a plain line every few
+    /// seconds (`run_progress`).
     pub progress: bool,
     /// Stop (after saving a checkpoint) once this many updates are done in total; the run can
     /// then be resumed. `None` = run to the end.
     pub stop_after_updates: Option<u64>,
 }
 
-fn progress_bar(cfg: &ExperimentConfig, enabled: bool) -> ProgressBar {
-    if !(enabled && std::io::stderr().is_terminal()) {
-        return ProgressBar::hidden();
-    }
-    let (total, unit) = match cfg.total_episodes() {
-        Some(e) => (e, "episodes"),
-        None => (
-            cfg.curriculum
-                .stages
-                .iter()
-                .map(|s| s.steps.unwrap_or(0))
-                .sum(),
-            "steps",
-        ),
-    };
-    let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-    let template = format!(
-        "{{prefix}} {{elapsed_precise}} [{{bar:25}}] {{human_pos}}/{{human_len}} {unit} (ETA {{eta}}) {{msg}}"
-    );
-    bar.set_style(
-        ProgressStyle::with_template(&template)
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
-    bar.set_prefix(cfg.method.clone());
-    bar
-}
-
 fn stage_env(cfg: &ExperimentConfig, stage: &StageConfig) -> Result<TaskVecEnv, ExperimentError> {
     TaskVecEnv::new(&stage.task(&cfg.task), cfg.ppo.num_envs)
         .map_err(|e| ExperimentError::config(EXPERIMENT_FILE, format!("task: {e}")))
-}
-
-/// Writes a result file atomically (temporary file, fsync, rename).
-pub(crate) fn write_text(path: &Path, text: &str) -> Result<(), ExperimentError> {
-    write_atomic(path, text.as_bytes()).map_err(|e| ExperimentError::Io {
-        path: path.to_path_buf(),
-        source: std::io::Error::other(e.to_string()),
-    })
-}
-
-fn remove_dir_if_present(dir: &Path) -> Result<(), ExperimentError> {
-    match std::fs::remove_dir_all(dir) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(ExperimentError::io(dir)(e)),
-        _ => Ok(()),
-    }
-}
-
-fn rename(from: &Path, to: &Path) -> Result<(), ExperimentError> {
-    std::fs::rename(from, to).map_err(ExperimentError::io(from))
-}
-
-/// Persists renames in `dir` (harmless where a folder cannot be synced).
-fn sync_dir(dir: &Path) {
-    if let Ok(d) = std::fs::File::open(dir) {
-        let _ = d.sync_all();
-    }
-}
-
-/// Whether `out` holds a resumable checkpoint (also one left as [`CHECKPOINT_OLD_DIR`] by a
-/// crash while a newer one was moved in).
-pub fn has_resumable_checkpoint(out: &Path) -> bool {
-    [CHECKPOINT_DIR, CHECKPOINT_OLD_DIR]
-        .iter()
-        .any(|d| out.join(d).join(RUN_STATE_FILE).exists())
-}
-
-/// Saves the trainer and the run state as the run's checkpoint, so that a crash at any
-/// moment leaves one complete checkpoint: everything is written (each file fsynced) into
-/// [`CHECKPOINT_TMP_DIR`], then `checkpoint/` is renamed to [`CHECKPOINT_OLD_DIR`], the new
-/// one to `checkpoint/`, and the old one is removed. [`recover_checkpoint`] finishes or
-/// undoes an interrupted swap.
-fn save_run_checkpoint(
-    out: &Path,
-    trainer: &Trainer,
-    env: &TaskVecEnv,
-    state: &RunState,
-) -> Result<(), ExperimentError> {
-    let tmp = out.join(CHECKPOINT_TMP_DIR);
-    remove_dir_if_present(&tmp)?;
-    trainer.save_checkpoint(&tmp, Some(env))?;
-    let json = serde_json::to_string_pretty(state).expect("a RunState always serializes");
-    write_text(&tmp.join(RUN_STATE_FILE), &json)?;
-    let (cur, old) = (out.join(CHECKPOINT_DIR), out.join(CHECKPOINT_OLD_DIR));
-    if cur.exists() {
-        remove_dir_if_present(&old)?;
-        rename(&cur, &old)?;
-    }
-    rename(&tmp, &cur)?;
-    sync_dir(out);
-    remove_dir_if_present(&old)
-}
-
-/// Leaves the last complete checkpoint of `out` in `checkpoint/` after a crash during
-/// [`save_run_checkpoint`]; whether there is one.
-fn recover_checkpoint(out: &Path) -> Result<bool, ExperimentError> {
-    let (cur, old) = (out.join(CHECKPOINT_DIR), out.join(CHECKPOINT_OLD_DIR));
-    remove_dir_if_present(&out.join(CHECKPOINT_TMP_DIR))?;
-    if !cur.join(RUN_STATE_FILE).exists() && old.join(RUN_STATE_FILE).exists() {
-        remove_dir_if_present(&cur)?;
-        rename(&old, &cur)?;
-        sync_dir(out);
-    } else {
-        remove_dir_if_present(&old)?;
-    }
-    Ok(cur.join(RUN_STATE_FILE).exists())
-}
-
-/// Keeps the header and the first `rows` rows of a CSV file (drops rows written after the
-/// checkpoint a run resumes from).
-fn truncate_csv(path: &Path, rows: u64) -> Result<(), ExperimentError> {
-    let text = std::fs::read_to_string(path).map_err(ExperimentError::io(path))?;
-    let kept: Vec<&str> = text.lines().take(rows as usize + 1).collect();
-    if (kept.len() as u64) < rows + 1 {
-        return Err(ExperimentError::config(
-            path.display().to_string(),
-            format!(
-                "has {} rows, the checkpoint expects {rows}",
-                kept.len().saturating_sub(1)
-            ),
-        ));
-    }
-    let mut out = kept.join("\n");
-    out.push('\n');
-    write_text(path, &out)
-}
-
-struct Logs {
-    episodes: CsvLog,
-    updates: CsvLog,
-    validation: CsvLog,
-}
-
-impl Logs {
-    fn open(
-        out: &Path,
-        cfg: &ExperimentConfig,
-        env: &TaskVecEnv,
-        append: bool,
-    ) -> Result<Logs, ExperimentError> {
-        let d = env.description();
-        let episodes = CsvLog::open(
-            &out.join(EPISODES_CSV),
-            &format!("episode,{}", EpisodeRecord::csv_header(&d)),
-            append,
-        )
-        .map_err(|e| ExperimentError::Ppo(e.into()))?;
-        let updates = CsvLog::open(
-            &out.join(UPDATES_CSV),
-            &format!(
-                "{},episodes_in_stage,wall_train_s",
-                UpdateMetrics::csv_header(&d)
-            ),
-            append,
-        )
-        .map_err(|e| ExperimentError::Ppo(e.into()))?;
-        let mut vh = String::from(
-            "update,global_step,episodes_total,stage,success,collision,timeout,offroad",
-        );
-        for n in &cfg.validation.vehicles {
-            vh.push_str(&format!(",success_nsv{n}"));
-        }
-        vh.push_str(",wall_train_s");
-        let validation = CsvLog::open(&out.join(VALIDATION_CSV), &vh, append)
-            .map_err(|e| ExperimentError::Ppo(e.into()))?;
-        Ok(Logs {
-            episodes,
-            updates,
-            validation,
-        })
-    }
-
-    fn flush(&mut self) -> Result<(), ExperimentError> {
-        for log in [&mut self.episodes, &mut self.updates, &mut self.validation] {
-            log.flush().map_err(|e| ExperimentError::Ppo(e.into()))?;
-        }
-        Ok(())
-    }
 }
 
 /// Starts a new run of `cfg` in `out` (created; must not already hold a run).
@@ -436,18 +121,7 @@ pub fn resume(
     }
     let ckpt = out.join(CHECKPOINT_DIR);
     let state_path = ckpt.join(RUN_STATE_FILE);
-    let state_text = std::fs::read_to_string(&state_path).map_err(|e| {
-        ExperimentError::config(
-            state_path.display().to_string(),
-            format!("cannot read: {e}"),
-        )
-    })?;
-    let state: RunState = serde_json::from_str(&state_text).map_err(|e| {
-        ExperimentError::config(
-            state_path.display().to_string(),
-            format!("not a run state: {e}"),
-        )
-    })?;
+    let state = read_run_state(&ckpt)?;
     let mut loaded = load_trainer(&ckpt)?;
     if loaded.meta.counters.updates != state.updates {
         return Err(ExperimentError::config(
@@ -488,8 +162,17 @@ fn run_loop(
     observer: &mut dyn RunObserver,
 ) -> Result<RunSummary, ExperimentError> {
     let stages = &cfg.curriculum.stages;
-    let bar = progress_bar(cfg, opts.progress);
     let by_episodes = cfg.total_episodes().is_some();
+    let position = |state: &RunState, trainer: &Trainer| {
+        if by_episodes {
+            state.episodes_total
+        } else {
+            trainer.counters().global_step
+        }
+    };
+    let start = (position(&state, &trainer), trainer.counters().global_step);
+    let mut progress = Progress::new(cfg, opts.progress, start);
+    let mut last_status: Option<Status> = None;
     let mut recent = PromotionWindow::from_codes(&state.recent_outcomes);
     let mut last_validation: Option<f64> = None;
     let stage_start_episode = |state: &RunState| state.episodes_total - state.episodes_in_stage;
@@ -507,10 +190,7 @@ fn run_loop(
         for e in &report.episodes {
             state.episodes_total += 1;
             state.episodes_in_stage += 1;
-            logs.episodes
-                .write_row(&format!("{},{}", state.episodes_total, e.csv_row()))
-                .map_err(|e| ExperimentError::Ppo(e.into()))?;
-            state.rows.episodes += 1;
+            logs.episode(&mut state.rows, state.episodes_total, e)?;
             recent.record(stage_cfg, e.info[0] as u8);
         }
         observer.update_done(&trainer, &report);
@@ -518,15 +198,12 @@ fn run_loop(
         let stage_end = stage_cfg.end(state.episodes_in_stage, steps_in_stage, &recent);
         let stage_over = stage_end.is_some();
         state.wall_train_s += clock.elapsed().as_secs_f64();
-        logs.updates
-            .write_row(&format!(
-                "{},{},{}",
-                report.metrics.csv_row(),
-                state.episodes_in_stage,
-                state.wall_train_s
-            ))
-            .map_err(|e| ExperimentError::Ppo(e.into()))?;
-        state.rows.updates += 1;
+        logs.update(
+            &mut state.rows,
+            &report.metrics,
+            state.episodes_in_stage,
+            state.wall_train_s,
+        )?;
 
         let clock = Instant::now();
         if let Some(end_reason) = stage_end {
@@ -555,25 +232,7 @@ fn run_loop(
         if due {
             let clock = Instant::now();
             let point = validate(cfg, &trainer, &state)?;
-            let mut row = format!(
-                "{},{},{},{},{},{},{},{}",
-                point.update,
-                point.global_step,
-                point.episodes_total,
-                point.stage,
-                point.success,
-                point.collision,
-                point.timeout,
-                point.offroad
-            );
-            for s in &point.success_by_n_sv {
-                row.push_str(&format!(",{s}"));
-            }
-            row.push_str(&format!(",{}", point.wall_train_s));
-            logs.validation
-                .write_row(&row)
-                .map_err(|e| ExperimentError::Ppo(e.into()))?;
-            state.rows.validation += 1;
+            logs.validation(&mut state.rows, &point)?;
             last_validation = Some(point.success);
             state.wall_validation_s += clock.elapsed().as_secs_f64();
         }
@@ -604,32 +263,26 @@ fn run_loop(
         }
         state.wall_train_s += clock.elapsed().as_secs_f64();
 
-        bar.set_position(if by_episodes {
-            state.episodes_total
-        } else {
-            trainer.counters().global_step
-        });
-        let mut msg = format!(
-            "stage {}/{} | success {:.0}%",
-            state.stage + 1,
-            stages.len(),
-            100.0
-                * report
-                    .metrics
-                    .outcome_rates
-                    .first()
-                    .copied()
-                    .unwrap_or(f64::NAN)
-        );
-        if let Some(v) = last_validation {
-            msg.push_str(&format!(" | validation {v:.0}%"));
-        }
-        bar.set_message(msg);
+        let status = Status {
+            position: position(&state, &trainer),
+            global_step: trainer.counters().global_step,
+            stage: state.stage,
+            stages: stages.len(),
+            success: report
+                .metrics
+                .outcome_rates
+                .first()
+                .copied()
+                .unwrap_or(f64::NAN),
+            validation: last_validation,
+        };
+        progress.update(&status);
+        last_status = Some(status);
         if stopping {
             break;
         }
     }
-    bar.finish_and_clear();
+    progress.finish(last_status.as_ref());
     logs.flush()?;
 
     let final_policy = {
@@ -684,17 +337,5 @@ fn validate(
         offroad: mean(|r| r.offroad),
         success_by_n_sv: rep.rows.iter().map(|r| r.success).collect(),
         wall_train_s: state.wall_train_s,
-    })
-}
-
-/// Reads a run's `summary.json`.
-pub fn read_summary(out: &Path) -> Result<RunSummary, ExperimentError> {
-    let path = out.join(SUMMARY_FILE);
-    let text = std::fs::read_to_string(&path).map_err(ExperimentError::io(&path))?;
-    serde_json::from_str(&text).map_err(|e| {
-        ExperimentError::config(
-            path.display().to_string(),
-            format!("not a run summary: {e}"),
-        )
     })
 }

@@ -25,7 +25,8 @@
 //!   `line_type_names`, `samples`, `points`) are ignored, except that `length` must agree
 //!   with the geometry.
 //! * Every error names the file and the field (`lanes[3] (o0->ir0#1).width`) on one line.
-//!   Writes are atomic: a temporary file in the same folder, fsync, rename.
+//!   Writes are atomic (`cppo_io::write_atomic`): a temporary file in the same folder,
+//!   fsync, rename.
 
 use crate::math::Vec2;
 use crate::road::lane::{Lane, LaneGeometry, LineType};
@@ -34,9 +35,8 @@ use serde::Serialize;
 use serde_json::{Map, Value};
 use std::collections::{HashMap, HashSet};
 use std::fs;
-use std::io::{self, Write};
+use std::io;
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The `format` tag of a network file.
 pub const NETWORK_FILE_FORMAT: &str = "cppo-road-network";
@@ -160,7 +160,7 @@ impl RoadNetwork {
         let path = path.as_ref();
         let file = path.display().to_string();
         self.check_lanes().map_err(|e| e.in_file(&file))?;
-        write_atomically(path, self.to_json_string().as_bytes())
+        cppo_io::write_atomic(path, self.to_json_string().as_bytes())
             .map_err(|source| NetworkFileError::Write { file, source })
     }
 
@@ -651,45 +651,6 @@ fn short(v: &Value) -> String {
             kind(v)
         )
     }
-}
-
-/// Writes `contents` to `path` through a temporary file in the same folder (fsync, then
-/// rename), so readers see either the old file or the whole new one.
-fn write_atomically(path: &Path, contents: &[u8]) -> io::Result<()> {
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "the path has no file name"))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}-{}",
-        name.to_string_lossy(),
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let result = (|| {
-        let mut f = fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&tmp)?;
-        f.write_all(contents)?;
-        f.sync_all()?;
-        drop(f);
-        fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-        return result;
-    }
-    // Make the rename itself durable; some file systems cannot sync a folder, and the
-    // new file is already in place, so a failure here is not an error.
-    if let Ok(d) = fs::File::open(dir) {
-        let _ = d.sync_all();
-    }
-    Ok(())
 }
 
 #[cfg(test)]
