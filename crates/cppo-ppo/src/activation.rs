@@ -17,21 +17,24 @@ pub enum Activation {
 impl Activation {
     /// Applies the activation in place.
     pub fn apply(self, x: &mut [f32]) {
-        match self {
-            Activation::Tanh => x.iter_mut().for_each(|v| *v = fast_tanh(*v)),
-            Activation::Relu => x.iter_mut().for_each(|v| *v = v.max(0.0)),
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked above).
+            unsafe { apply_avx2(self, x) };
+            return;
         }
+        apply_generic(self, x);
     }
 
     /// Multiplies `grad` by the derivative, given the activation's output `y` (post-activation).
     pub fn backprop(self, y: &[f32], grad: &mut [f32]) {
-        match self {
-            Activation::Tanh => grad.iter_mut().zip(y).for_each(|(g, &y)| *g *= 1.0 - y * y),
-            Activation::Relu => grad
-                .iter_mut()
-                .zip(y)
-                .for_each(|(g, &y)| *g = if y > 0.0 { *g } else { 0.0 }),
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked above).
+            unsafe { backprop_avx2(self, y, grad) };
+            return;
         }
+        backprop_generic(self, y, grad);
     }
 
     /// PyTorch module name, used in docs and checkpoint metadata (`nn.Tanh`, `nn.ReLU`).
@@ -41,6 +44,42 @@ impl Activation {
             Activation::Relu => "ReLU",
         }
     }
+}
+
+// Multiversioning: the same loops compiled for AVX2 (8 lanes instead of SSE2's 4), chosen at
+// run time. Only the vector width differs: Rust never fuses a multiply and an add on its own,
+// and every operation (multiply, add, IEEE division, min/max, compare) rounds as in the
+// scalar code, so the results are bit-identical on both paths (tested below).
+
+#[inline(always)]
+fn apply_generic(act: Activation, x: &mut [f32]) {
+    match act {
+        Activation::Tanh => x.iter_mut().for_each(|v| *v = fast_tanh(*v)),
+        Activation::Relu => x.iter_mut().for_each(|v| *v = v.max(0.0)),
+    }
+}
+
+#[inline(always)]
+fn backprop_generic(act: Activation, y: &[f32], grad: &mut [f32]) {
+    match act {
+        Activation::Tanh => grad.iter_mut().zip(y).for_each(|(g, &y)| *g *= 1.0 - y * y),
+        Activation::Relu => grad
+            .iter_mut()
+            .zip(y)
+            .for_each(|(g, &y)| *g = if y > 0.0 { *g } else { 0.0 }),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn apply_avx2(act: Activation, x: &mut [f32]) {
+    apply_generic(act, x)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn backprop_avx2(act: Activation, y: &[f32], grad: &mut [f32]) {
+    backprop_generic(act, y, grad)
 }
 
 /// Branch-free rational approximation of tanh (Eigen's `generic_fast_tanh_float`), which the
@@ -98,6 +137,25 @@ mod tests {
         assert_eq!(fast_tanh(0.0), 0.0);
         assert_eq!(fast_tanh(100.0), 1.0);
         assert_eq!(fast_tanh(-100.0), -1.0);
+    }
+
+    #[test]
+    fn the_avx2_path_is_bit_identical_to_the_generic_one() {
+        let x: Vec<f32> = (0..4099)
+            .map(|i| (i as f32 - 2049.0) * 7.3e-3)
+            .chain([0.0, -0.0, 1e-5, -3e-4, 8.0, -100.0, f32::NAN, f32::INFINITY])
+            .collect();
+        for act in [Activation::Tanh, Activation::Relu] {
+            let (mut fast, mut plain) = (x.clone(), x.clone());
+            act.apply(&mut fast);
+            apply_generic(act, &mut plain);
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&fast), bits(&plain), "{act:?} apply");
+            let (mut g_fast, mut g_plain) = (x.clone(), x.clone());
+            act.backprop(&plain, &mut g_fast);
+            backprop_generic(act, &plain, &mut g_plain);
+            assert_eq!(bits(&g_fast), bits(&g_plain), "{act:?} backprop");
+        }
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //!
 //! A generic PPO trainer (clipped surrogate, GAE, separate actor/critic Adam) over any
 //! batched environment implementing [`VecEnv`], with the paper's networks written by hand
-//! ([`Mlp`], forward/backward over single-threaded `gemm`), a CartPole-v1 environment for
+//! ([`Mlp`], forward/backward over single-threaded matrix products, the minibatch gradient
+//! data-parallel over fixed chunks on the rayon pool), a CartPole-v1 environment for
 //! testing, safetensors checkpoints with PyTorch `nn.Sequential` names and per-update metrics.
 //! The clipping ε is an argument of every update; its schedule (the curriculum's
 //! stage-decaying clipping) lives with the curriculum in cppo-experiments. Every formula is in `docs/PPO.md`.
@@ -29,6 +30,7 @@ pub mod checkpoint;
 pub mod config;
 pub mod error;
 pub mod evaluate;
+pub mod gradient;
 mod matmul;
 pub mod metrics;
 pub mod mlp;
@@ -37,7 +39,10 @@ pub mod orthogonal_init;
 pub mod policy;
 pub mod ppo_loss;
 pub mod rollout;
+mod rollout_collection;
 pub mod trainer;
+mod update;
+mod update_metrics;
 pub mod vec_env;
 
 pub use activation::Activation;
@@ -48,8 +53,8 @@ pub use config::{ConfigError, PpoConfig, CARTPOLE_CLIP_EPSILON};
 pub use error::PpoError;
 pub use evaluate::{evaluate, EvalResult};
 pub use metrics::{CsvLog, EpisodeRecord, UpdateMetrics};
-pub use mlp::Mlp;
-pub use network::{MlpActorCritic, ParamGroup, PolicyValueNet, TensorSpec};
+pub use mlp::{Mlp, MlpScratch};
+pub use network::{ActorCriticScratch, MlpActorCritic, ParamGroup, PolicyValueNet, TensorSpec};
 pub use policy::{ActionMode, Policy};
 pub use rollout::RolloutBuffer;
 pub use trainer::{Counters, Trainer, UpdateReport};

@@ -19,12 +19,25 @@ pub struct LinearLayout {
     pub bias_offset: usize,
 }
 
+/// What one forward pass keeps for its backward pass (the hidden activations) plus the
+/// backward pass's two gradient buffers. Separate from [`Mlp`] so that several threads can run
+/// forward and backward passes over one network's parameters at once, each with its own
+/// scratch ([`Mlp::forward_with`], [`Mlp::backward_with`]). Buffers grow to the largest batch
+/// seen and are then reused (no allocation per call).
+#[derive(Clone, Debug, Default)]
+pub struct MlpScratch {
+    /// Post-activation output of each hidden layer for the last forward batch.
+    hidden: Vec<Vec<f32>>,
+    grad_a: Vec<f32>,
+    grad_b: Vec<f32>,
+    rows: usize,
+}
+
 /// Multi-layer perceptron over row-major batches `[rows, features]`.
 ///
 /// Parameters and gradients are two flat `Vec<f32>` of equal length: per layer the weight
 /// `[out, in]` then the bias `[out]`. `forward` keeps the hidden activations it needs so that
 /// `backward` (called right after, on the same input) can compute the parameter gradients.
-/// Scratch buffers grow to the largest batch seen and are then reused (no allocation per call).
 #[derive(Clone, Debug)]
 pub struct Mlp {
     sizes: Vec<usize>,
@@ -32,11 +45,8 @@ pub struct Mlp {
     layers: Vec<LinearLayout>,
     params: Vec<f32>,
     grads: Vec<f32>,
-    /// Post-activation output of each hidden layer for the last `forward` batch.
-    hidden: Vec<Vec<f32>>,
-    scratch_a: Vec<f32>,
-    scratch_b: Vec<f32>,
-    rows: usize,
+    /// Scratch of [`Mlp::forward`] / [`Mlp::backward`] (the single-caller API).
+    scratch: MlpScratch,
 }
 
 impl Mlp {
@@ -60,16 +70,23 @@ impl Mlp {
             });
             offset += inputs * outputs + outputs;
         }
-        Self {
+        let mut net = Self {
             sizes: sizes.to_vec(),
             activation,
             layers,
             params: vec![0.0; offset],
             grads: vec![0.0; offset],
-            hidden: vec![Vec::new(); sizes.len() - 2],
-            scratch_a: Vec::new(),
-            scratch_b: Vec::new(),
-            rows: 0,
+            scratch: MlpScratch::default(),
+        };
+        net.scratch = net.new_scratch();
+        net
+    }
+
+    /// An empty scratch for [`Mlp::forward_with`] / [`Mlp::backward_with`] on this network.
+    pub fn new_scratch(&self) -> MlpScratch {
+        MlpScratch {
+            hidden: vec![Vec::new(); self.sizes.len() - 2],
+            ..MlpScratch::default()
         }
     }
 
@@ -136,31 +153,33 @@ impl Mlp {
         (&mut self.params, &mut self.grads)
     }
 
-    fn ensure_rows(&mut self, rows: usize) {
-        for (h, buf) in self.hidden.iter_mut().enumerate() {
-            let need = rows * self.sizes[h + 1];
-            if buf.len() < need {
-                buf.resize(need, 0.0);
-            }
-        }
-        let widest = self.sizes.iter().copied().max().unwrap_or(0);
-        for buf in [&mut self.scratch_a, &mut self.scratch_b] {
-            if buf.len() < rows * widest {
-                buf.resize(rows * widest, 0.0);
-            }
-        }
-    }
-
     /// Forward pass of `rows` inputs `x [rows, inputs]` into `out [rows, outputs]`; keeps the
     /// hidden activations for [`Mlp::backward`].
     pub fn forward(&mut self, x: &[f32], rows: usize, out: &mut [f32]) {
+        let mut scratch = std::mem::take(&mut self.scratch);
+        self.forward_with(&mut scratch, x, rows, out);
+        self.scratch = scratch;
+    }
+
+    /// Backward pass after [`Mlp::forward`] on the same `x`: given `d_out = ∂L/∂out
+    /// [rows, outputs]`, overwrites the gradients with `∂L/∂θ`.
+    pub fn backward(&mut self, x: &[f32], d_out: &[f32]) {
+        let mut scratch = std::mem::take(&mut self.scratch);
+        let mut grads = std::mem::take(&mut self.grads);
+        self.backward_with(&mut scratch, x, d_out, &mut grads);
+        self.scratch = scratch;
+        self.grads = grads;
+    }
+
+    /// [`Mlp::forward`] with the caller's scratch: the parameters are only read.
+    pub fn forward_with(&self, scratch: &mut MlpScratch, x: &[f32], rows: usize, out: &mut [f32]) {
         assert!(x.len() >= rows * self.inputs() && out.len() >= rows * self.outputs());
-        self.ensure_rows(rows);
-        self.rows = rows;
+        scratch.ensure_rows(&self.sizes, rows);
+        scratch.rows = rows;
         let n_layers = self.layers.len();
         for l in 0..n_layers {
             let layout = self.layers[l];
-            let (before, after) = self.hidden.split_at_mut(l);
+            let (before, after) = scratch.hidden.split_at_mut(l);
             let input: &[f32] = if l == 0 { x } else { &before[l - 1] };
             let output: &mut [f32] = if l + 1 == n_layers {
                 &mut out[..rows * layout.outputs]
@@ -168,12 +187,11 @@ impl Mlp {
                 &mut after[0][..rows * layout.outputs]
             };
             let bias = &self.params[layout.bias_offset..layout.bias_offset + layout.outputs];
-            for row in output.chunks_exact_mut(layout.outputs) {
-                row.copy_from_slice(bias);
-            }
             let weight = &self.params
                 [layout.weight_offset..layout.weight_offset + layout.inputs * layout.outputs];
-            // z = x Wᵀ + b
+            // z = x Wᵀ + b. The bias is added after the product rather than preloaded into the
+            // output (a `copy_from_slice`, i.e. a `memcpy` call, per row cost 4 % of training);
+            // `acc + b` rounds exactly as the kernel's `b + acc` did.
             matmul(
                 rows,
                 layout.outputs,
@@ -181,21 +199,35 @@ impl Mlp {
                 MatRef::row_major(input, layout.inputs),
                 MatRef::transposed(weight, layout.inputs),
                 output,
-                true,
+                false,
             );
+            for row in output.chunks_exact_mut(layout.outputs) {
+                row.iter_mut().zip(bias).for_each(|(z, &b)| *z += b);
+            }
             if l + 1 < n_layers {
                 self.activation.apply(output);
             }
         }
     }
 
-    /// Backward pass after [`Mlp::forward`] on the same `x`: given `d_out = ∂L/∂out
-    /// [rows, outputs]`, overwrites the gradients with `∂L/∂θ`.
-    pub fn backward(&mut self, x: &[f32], d_out: &[f32]) {
-        let rows = self.rows;
+    /// [`Mlp::backward`] with the caller's scratch (after [`Mlp::forward_with`] on the same `x`
+    /// and scratch), writing `∂L/∂θ` into `grads` (overwritten, the length of the parameters).
+    pub fn backward_with(
+        &self,
+        scratch: &mut MlpScratch,
+        x: &[f32],
+        d_out: &[f32],
+        grads: &mut [f32],
+    ) {
+        let rows = scratch.rows;
         assert!(x.len() >= rows * self.inputs() && d_out.len() >= rows * self.outputs());
-        let mut grad_cur = std::mem::take(&mut self.scratch_a);
-        let mut grad_prev = std::mem::take(&mut self.scratch_b);
+        assert_eq!(grads.len(), self.params.len(), "Mlp::backward_with: gradient length");
+        let MlpScratch {
+            hidden,
+            grad_a: grad_cur,
+            grad_b: grad_prev,
+            ..
+        } = scratch;
         let n_layers = self.layers.len();
         for l in (0..n_layers).rev() {
             let layout = self.layers[l];
@@ -204,7 +236,7 @@ impl Mlp {
             } else {
                 &grad_cur[..rows * layout.outputs]
             };
-            let input: &[f32] = if l == 0 { x } else { &self.hidden[l - 1] };
+            let input: &[f32] = if l == 0 { x } else { &hidden[l - 1] };
             let (w_off, b_off) = (layout.weight_offset, layout.bias_offset);
             let n_w = layout.inputs * layout.outputs;
             // dW = gᵀ x
@@ -214,10 +246,10 @@ impl Mlp {
                 rows,
                 MatRef::transposed(g, layout.outputs),
                 MatRef::row_major(input, layout.inputs),
-                &mut self.grads[w_off..w_off + n_w],
+                &mut grads[w_off..w_off + n_w],
                 false,
             );
-            let db = &mut self.grads[b_off..b_off + layout.outputs];
+            let db = &mut grads[b_off..b_off + layout.outputs];
             db.fill(0.0);
             for row in g.chunks_exact(layout.outputs) {
                 db.iter_mut().zip(row).for_each(|(d, &v)| *d += v);
@@ -236,12 +268,29 @@ impl Mlp {
                     false,
                 );
                 self.activation
-                    .backprop(&self.hidden[l - 1][..rows * layout.inputs], prev);
-                std::mem::swap(&mut grad_cur, &mut grad_prev);
+                    .backprop(&hidden[l - 1][..rows * layout.inputs], prev);
+                std::mem::swap(grad_cur, grad_prev);
             }
         }
-        self.scratch_a = grad_cur;
-        self.scratch_b = grad_prev;
+    }
+}
+
+impl MlpScratch {
+    fn ensure_rows(&mut self, sizes: &[usize], rows: usize) {
+        // A default scratch learns the network's depth here.
+        self.hidden.resize(sizes.len() - 2, Vec::new());
+        for (h, buf) in self.hidden.iter_mut().enumerate() {
+            let need = rows * sizes[h + 1];
+            if buf.len() < need {
+                buf.resize(need, 0.0);
+            }
+        }
+        let widest = sizes.iter().copied().max().unwrap_or(0);
+        for buf in [&mut self.grad_a, &mut self.grad_b] {
+            if buf.len() < rows * widest {
+                buf.resize(rows * widest, 0.0);
+            }
+        }
     }
 }
 

@@ -1,7 +1,7 @@
 //! The network interface the PPO loop needs, and its MLP implementation (the paper's networks).
 
 use crate::activation::Activation;
-use crate::mlp::Mlp;
+use crate::mlp::{Mlp, MlpScratch};
 use rand::Rng;
 
 /// Which parameter group (each group has its own optimizer and learning rate).
@@ -40,7 +40,24 @@ impl TensorSpec {
 /// The PPO loop only talks to this trait, so another backend (for example a general framework
 /// for other architectures) can be added without touching it. Contract: `*_backward` follows
 /// the matching `*_forward` on the same observations and overwrites that group's gradients.
-pub trait PolicyValueNet {
+///
+/// The `*_with` methods are the same passes with the caller's [`PolicyValueNet::Scratch`] and
+/// gradient buffers: they only read the network, so the data-parallel minibatch gradient runs
+/// them on several threads at once (one scratch per chunk of rows).
+pub trait PolicyValueNet: Sync {
+    /// What one forward pass keeps for its backward pass, for both networks.
+    type Scratch: Send;
+    /// An empty scratch.
+    fn new_scratch(&self) -> Self::Scratch;
+    /// [`PolicyValueNet::actor_forward`] into the caller's scratch.
+    fn actor_forward_with(&self, s: &mut Self::Scratch, obs: &[f32], rows: usize, logits: &mut [f32]);
+    /// [`PolicyValueNet::critic_forward`] into the caller's scratch.
+    fn critic_forward_with(&self, s: &mut Self::Scratch, obs: &[f32], rows: usize, values: &mut [f32]);
+    /// Actor gradients (the length of the actor's parameters, overwritten) after
+    /// [`PolicyValueNet::actor_forward_with`] on the same observations and scratch.
+    fn actor_backward_with(&self, s: &mut Self::Scratch, obs: &[f32], d_logits: &[f32], grads: &mut [f32]);
+    /// Critic gradients, as [`PolicyValueNet::actor_backward_with`].
+    fn critic_backward_with(&self, s: &mut Self::Scratch, obs: &[f32], d_values: &[f32], grads: &mut [f32]);
     /// Observation features per row.
     fn obs_dim(&self) -> usize;
     /// Number of discrete actions (logits per row).
@@ -135,7 +152,39 @@ pub fn mlp_tensor_specs(mlp: &Mlp, prefix: &str, group: ParamGroup) -> Vec<Tenso
     specs
 }
 
+/// Forward-pass state of both networks of [`MlpActorCritic`].
+#[derive(Clone, Debug, Default)]
+pub struct ActorCriticScratch {
+    actor: MlpScratch,
+    critic: MlpScratch,
+}
+
 impl PolicyValueNet for MlpActorCritic {
+    type Scratch = ActorCriticScratch;
+
+    fn new_scratch(&self) -> ActorCriticScratch {
+        ActorCriticScratch {
+            actor: self.actor.new_scratch(),
+            critic: self.critic.new_scratch(),
+        }
+    }
+
+    fn actor_forward_with(&self, s: &mut ActorCriticScratch, obs: &[f32], rows: usize, logits: &mut [f32]) {
+        self.actor.forward_with(&mut s.actor, obs, rows, logits);
+    }
+
+    fn critic_forward_with(&self, s: &mut ActorCriticScratch, obs: &[f32], rows: usize, values: &mut [f32]) {
+        self.critic.forward_with(&mut s.critic, obs, rows, values);
+    }
+
+    fn actor_backward_with(&self, s: &mut ActorCriticScratch, obs: &[f32], d_logits: &[f32], grads: &mut [f32]) {
+        self.actor.backward_with(&mut s.actor, obs, d_logits, grads);
+    }
+
+    fn critic_backward_with(&self, s: &mut ActorCriticScratch, obs: &[f32], d_values: &[f32], grads: &mut [f32]) {
+        self.critic.backward_with(&mut s.critic, obs, d_values, grads);
+    }
+
     fn obs_dim(&self) -> usize {
         self.actor.inputs()
     }

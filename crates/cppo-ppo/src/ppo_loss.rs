@@ -39,8 +39,38 @@ pub fn policy_loss_and_grad(
     d_logits: &mut [f32],
     log_probs_scratch: &mut [f64],
 ) -> PolicyLossStats {
+    let inv_rows = 1.0 / actions.len() as f64;
+    policy_loss_and_grad_part(
+        logits,
+        num_actions,
+        actions,
+        old_log_probs,
+        advantages,
+        clip_epsilon,
+        entropy_coef,
+        inv_rows,
+        d_logits,
+        log_probs_scratch,
+    )
+}
+
+/// [`policy_loss_and_grad`] of a part (chunk) of a minibatch of `1 / inv_rows` rows: the
+/// statistics are this part's share of the minibatch means (the parts' statistics sum to the
+/// minibatch's) and the gradients are those of the minibatch mean.
+#[allow(clippy::too_many_arguments)]
+pub fn policy_loss_and_grad_part(
+    logits: &[f32],
+    num_actions: usize,
+    actions: &[u32],
+    old_log_probs: &[f32],
+    advantages: &[f32],
+    clip_epsilon: f32,
+    entropy_coef: f32,
+    inv_rows: f64,
+    d_logits: &mut [f32],
+    log_probs_scratch: &mut [f64],
+) -> PolicyLossStats {
     let rows = actions.len();
-    let inv_rows = 1.0 / rows as f64;
     let eps = clip_epsilon as f64;
     let ent_coef = entropy_coef as f64;
     let mut stats = PolicyLossStats::default();
@@ -95,8 +125,23 @@ pub fn value_loss_and_grad(
     value_coef: f32,
     d_values: &mut [f32],
 ) -> f64 {
+    let inv_rows = 1.0 / values.len() as f64;
+    value_loss_and_grad_part(values, returns, old_values, value_clip, value_coef, inv_rows, d_values)
+}
+
+/// [`value_loss_and_grad`] of a part of a minibatch of `1 / inv_rows` rows: returns this part's
+/// share of the minibatch loss; the gradients are those of the minibatch loss.
+pub fn value_loss_and_grad_part(
+    values: &[f32],
+    returns: &[f32],
+    old_values: &[f32],
+    value_clip: Option<f32>,
+    value_coef: f32,
+    inv_rows: f64,
+    d_values: &mut [f32],
+) -> f64 {
     let rows = values.len();
-    let scale = value_coef as f64 / rows as f64;
+    let scale = value_coef as f64 * inv_rows;
     let mut loss = 0.0f64;
     for r in 0..rows {
         let v = values[r] as f64;
@@ -121,7 +166,7 @@ pub fn value_loss_and_grad(
         loss += 0.5 * sample_loss;
         d_values[r] = (grad * scale) as f32;
     }
-    loss / rows as f64
+    loss * inv_rows
 }
 
 #[cfg(test)]

@@ -34,19 +34,48 @@ impl Vec2 {
     /// scenes bit-exact (a plain sum drifts by 1 ULP, which the steering loop amplifies).
     #[inline]
     pub fn dot(self, o: Vec2) -> f64 {
-        self.y.mul_add(o.y, self.x * o.x)
+        fused_mul_add(self.y, o.y, self.x * o.x)
     }
 
     /// Euclidean norm as `np.linalg.norm` evaluates it on a 2-vector: `sqrt(fma(y, y, x²))`.
     #[inline]
     pub fn norm(self) -> f64 {
-        self.y.mul_add(self.y, self.x * self.x).sqrt()
+        fused_mul_add(self.y, self.y, self.x * self.x).sqrt()
     }
 
     #[inline]
     pub fn is_finite(self) -> bool {
         self.x.is_finite() && self.y.is_finite()
     }
+}
+
+/// `a · b + c` rounded once, exactly `f64::mul_add`, but inline on the CPU's FMA instruction
+/// when it has one (checked at run time, cached). Without the `fma` target feature (the
+/// default x86-64 target) `mul_add` is an out-of-line call into the fma routine, which cost
+/// about 2 % of a training run and more of a simulator benchmark (docs/PERFORMANCE.md);
+/// the instruction computes the same correctly rounded result, so results are bit-identical
+/// with and without it (tested below).
+#[inline(always)]
+pub fn fused_mul_add(a: f64, b: f64, c: f64) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("fma") {
+            let mut acc = c;
+            // SAFETY: the CPU has FMA3 (checked above); the instruction reads and writes only
+            // the three registers, `acc = a · b + acc` with one rounding.
+            unsafe {
+                std::arch::asm!(
+                    "vfmadd231sd {acc}, {a}, {b}",
+                    acc = inout(xmm_reg) acc,
+                    a = in(xmm_reg) a,
+                    b = in(xmm_reg) b,
+                    options(pure, nomem, nostack, preserves_flags),
+                );
+            }
+            return acc;
+        }
+    }
+    a.mul_add(b, c)
 }
 
 impl From<[f64; 2]> for Vec2 {
@@ -154,6 +183,42 @@ pub fn lmap(v: f64, a: [f64; 2], b: [f64; 2]) -> f64 {
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    #[test]
+    fn fused_mul_add_is_bit_identical_to_mul_add() {
+        // Cases where one rounding and two roundings differ, signed zeros, infinities, NaN,
+        // subnormals, plus a deterministic spread of ordinary values.
+        let mut cases = vec![
+            (1.0 + f64::EPSILON, 1.0 - f64::EPSILON, -1.0),
+            (0.1, 10.0, -1.0),
+            (-0.0, 0.0, -0.0),
+            (f64::INFINITY, 0.0, 1.0),
+            (f64::NAN, 1.0, 1.0),
+            (f64::MIN_POSITIVE, 0.5, 0.0),
+            (1e308, 10.0, -1e308),
+        ];
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..10_000 {
+            let mut next = || {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                f64::from_bits((x & 0x000f_ffff_ffff_ffff) | 0x3fe0_0000_0000_0000) - 0.75
+            };
+            cases.push((next(), next() * 37.0, next()));
+        }
+        let mut differs_from_unfused = 0;
+        for (a, b, c) in cases {
+            let (got, want) = (fused_mul_add(a, b, c), a.mul_add(b, c));
+            assert!(
+                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                "fma({a:e}, {b:e}, {c:e}) = {got:e}, mul_add gives {want:e}"
+            );
+            differs_from_unfused += usize::from(got != a * b + c);
+        }
+        // The cases do exercise the single rounding.
+        assert!(differs_from_unfused > 100, "{differs_from_unfused}");
+    }
 
     #[test]
     fn wrap_is_floored_and_half_open() {

@@ -149,13 +149,13 @@ def run(
 
         from cppo.study.run_task import execute_run
 
+        ray_started = time.time()
         own = _start_ray(address, num_cpus)
+        cluster["ray_start_s"] = time.time() - ray_started
         try:
             _check_fits(spec)
-            cluster = {
-                "nodes": len([n for n in ray.nodes() if n.get("Alive")]),
-                "cpus": ray.cluster_resources().get("CPU", 0),
-            }
+            cluster["nodes"] = len([n for n in ray.nodes() if n.get("Alive")])
+            cluster["cpus"] = ray.cluster_resources().get("CPU", 0)
             task = ray.remote(execute_run).options(
                 num_cpus=spec.cpus_per_run,
                 max_retries=max_retries,
