@@ -81,7 +81,12 @@ pub(crate) struct MinibatchGradient<S> {
 
 impl<S: Send> MinibatchGradient<S> {
     /// Buffers for `net` and minibatches of `minibatch_size` rows.
-    pub fn new<N: PolicyValueNet<Scratch = S>>(net: &N, minibatch_size: usize, actor_len: usize, critic_len: usize) -> Self {
+    pub fn new<N: PolicyValueNet<Scratch = S>>(
+        net: &N,
+        minibatch_size: usize,
+        actor_len: usize,
+        critic_len: usize,
+    ) -> Self {
         let (d, a) = (net.obs_dim(), net.num_actions());
         let chunks = (0..minibatch_size.div_ceil(CHUNK_ROWS))
             .map(|c| {
@@ -137,8 +142,7 @@ impl<S: Send> MinibatchGradient<S> {
             .with_max_len(1)
             .for_each(|(c, idx)| {
                 for (j, &k) in idx.iter().enumerate() {
-                    c.obs[j * d..(j + 1) * d]
-                        .copy_from_slice(&rollout.obs[k * d..(k + 1) * d]);
+                    c.obs[j * d..(j + 1) * d].copy_from_slice(&rollout.obs[k * d..(k + 1) * d]);
                     c.actions[j] = rollout.actions[k];
                     c.old_log_probs[j] = rollout.log_probs[k];
                     let adv = rollout.advantages[k];

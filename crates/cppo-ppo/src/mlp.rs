@@ -221,7 +221,11 @@ impl Mlp {
     ) {
         let rows = scratch.rows;
         assert!(x.len() >= rows * self.inputs() && d_out.len() >= rows * self.outputs());
-        assert_eq!(grads.len(), self.params.len(), "Mlp::backward_with: gradient length");
+        assert_eq!(
+            grads.len(),
+            self.params.len(),
+            "Mlp::backward_with: gradient length"
+        );
         let MlpScratch {
             hidden,
             grad_a: grad_cur,

@@ -50,14 +50,38 @@ pub trait PolicyValueNet: Sync {
     /// An empty scratch.
     fn new_scratch(&self) -> Self::Scratch;
     /// [`PolicyValueNet::actor_forward`] into the caller's scratch.
-    fn actor_forward_with(&self, s: &mut Self::Scratch, obs: &[f32], rows: usize, logits: &mut [f32]);
+    fn actor_forward_with(
+        &self,
+        s: &mut Self::Scratch,
+        obs: &[f32],
+        rows: usize,
+        logits: &mut [f32],
+    );
     /// [`PolicyValueNet::critic_forward`] into the caller's scratch.
-    fn critic_forward_with(&self, s: &mut Self::Scratch, obs: &[f32], rows: usize, values: &mut [f32]);
+    fn critic_forward_with(
+        &self,
+        s: &mut Self::Scratch,
+        obs: &[f32],
+        rows: usize,
+        values: &mut [f32],
+    );
     /// Actor gradients (the length of the actor's parameters, overwritten) after
     /// [`PolicyValueNet::actor_forward_with`] on the same observations and scratch.
-    fn actor_backward_with(&self, s: &mut Self::Scratch, obs: &[f32], d_logits: &[f32], grads: &mut [f32]);
+    fn actor_backward_with(
+        &self,
+        s: &mut Self::Scratch,
+        obs: &[f32],
+        d_logits: &[f32],
+        grads: &mut [f32],
+    );
     /// Critic gradients, as [`PolicyValueNet::actor_backward_with`].
-    fn critic_backward_with(&self, s: &mut Self::Scratch, obs: &[f32], d_values: &[f32], grads: &mut [f32]);
+    fn critic_backward_with(
+        &self,
+        s: &mut Self::Scratch,
+        obs: &[f32],
+        d_values: &[f32],
+        grads: &mut [f32],
+    );
     /// Observation features per row.
     fn obs_dim(&self) -> usize;
     /// Number of discrete actions (logits per row).
@@ -169,20 +193,45 @@ impl PolicyValueNet for MlpActorCritic {
         }
     }
 
-    fn actor_forward_with(&self, s: &mut ActorCriticScratch, obs: &[f32], rows: usize, logits: &mut [f32]) {
+    fn actor_forward_with(
+        &self,
+        s: &mut ActorCriticScratch,
+        obs: &[f32],
+        rows: usize,
+        logits: &mut [f32],
+    ) {
         self.actor.forward_with(&mut s.actor, obs, rows, logits);
     }
 
-    fn critic_forward_with(&self, s: &mut ActorCriticScratch, obs: &[f32], rows: usize, values: &mut [f32]) {
+    fn critic_forward_with(
+        &self,
+        s: &mut ActorCriticScratch,
+        obs: &[f32],
+        rows: usize,
+        values: &mut [f32],
+    ) {
         self.critic.forward_with(&mut s.critic, obs, rows, values);
     }
 
-    fn actor_backward_with(&self, s: &mut ActorCriticScratch, obs: &[f32], d_logits: &[f32], grads: &mut [f32]) {
+    fn actor_backward_with(
+        &self,
+        s: &mut ActorCriticScratch,
+        obs: &[f32],
+        d_logits: &[f32],
+        grads: &mut [f32],
+    ) {
         self.actor.backward_with(&mut s.actor, obs, d_logits, grads);
     }
 
-    fn critic_backward_with(&self, s: &mut ActorCriticScratch, obs: &[f32], d_values: &[f32], grads: &mut [f32]) {
-        self.critic.backward_with(&mut s.critic, obs, d_values, grads);
+    fn critic_backward_with(
+        &self,
+        s: &mut ActorCriticScratch,
+        obs: &[f32],
+        d_values: &[f32],
+        grads: &mut [f32],
+    ) {
+        self.critic
+            .backward_with(&mut s.critic, obs, d_values, grads);
     }
 
     fn obs_dim(&self) -> usize {

@@ -126,7 +126,9 @@ pub fn value_loss_and_grad(
     d_values: &mut [f32],
 ) -> f64 {
     let inv_rows = 1.0 / values.len() as f64;
-    value_loss_and_grad_part(values, returns, old_values, value_clip, value_coef, inv_rows, d_values)
+    value_loss_and_grad_part(
+        values, returns, old_values, value_clip, value_coef, inv_rows, d_values,
+    )
 }
 
 /// [`value_loss_and_grad`] of a part of a minibatch of `1 / inv_rows` rows: returns this part's

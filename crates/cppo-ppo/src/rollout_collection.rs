@@ -151,7 +151,12 @@ pub(crate) fn explained_variance(predicted: &[f32], target: &[f32]) -> f64 {
         .sum::<f64>()
         / n;
     // Two passes over the differences without storing them (no allocation per update).
-    let diff = || target.iter().zip(predicted).map(|(&y, &p)| y as f64 - p as f64);
+    let diff = || {
+        target
+            .iter()
+            .zip(predicted)
+            .map(|(&y, &p)| y as f64 - p as f64)
+    };
     let mean_d = diff().sum::<f64>() / n;
     let var_d = diff().map(|v| (v - mean_d).powi(2)).sum::<f64>() / n;
     if var_y == 0.0 {

@@ -7,13 +7,13 @@ use crate::adam::Adam;
 use crate::config::{ConfigError, PpoConfig};
 use crate::error::PpoError;
 use crate::metrics::EpisodeRecord;
+use crate::metrics::UpdateMetrics;
 use crate::network::{MlpActorCritic, ParamGroup, PolicyValueNet};
 use crate::rollout::RolloutBuffer;
 use crate::rollout_collection::{explained_variance, RolloutAt, RolloutCollector};
 use crate::update::{MinibatchUpdate, Optimizers, StepSizes};
 use crate::update_metrics::{update_metrics, RowCounters, Timings};
 use crate::vec_env::{EnvDescription, VecEnv};
-use crate::metrics::UpdateMetrics;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
@@ -295,13 +295,13 @@ impl<N: PolicyValueNet> Trainer<N> {
                 global_step: self.counters.global_step,
                 stage: self.counters.stage,
                 episodes_total: self.counters.episodes,
+                batch,
             },
             &episodes,
             self.env_description.as_ref(),
             sizes,
             &learn,
             explained_variance,
-            batch,
             Timings {
                 since_start_s: self.started.elapsed().as_secs_f64(),
                 rollout_s,

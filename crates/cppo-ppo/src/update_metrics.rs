@@ -12,6 +12,8 @@ pub(crate) struct RowCounters {
     pub global_step: u64,
     pub stage: usize,
     pub episodes_total: u64,
+    /// Environment steps of this update (the batch).
+    pub batch: u64,
 }
 
 /// Wall-clock seconds of the update.
@@ -25,7 +27,7 @@ pub(crate) struct Timings {
     pub total_s: f64,
 }
 
-/// The metrics row of an update of `batch` environment steps.
+/// The metrics row of an update.
 pub(crate) fn update_metrics(
     counters: RowCounters,
     episodes: &[EpisodeRecord],
@@ -33,7 +35,6 @@ pub(crate) fn update_metrics(
     sizes: StepSizes,
     learn: &LearnStats,
     explained_variance: f64,
-    batch: u64,
     time: Timings,
 ) -> UpdateMetrics {
     let n_ep = episodes.len() as f64;
@@ -85,6 +86,6 @@ pub(crate) fn update_metrics(
         wall_time_s: time.since_start_s,
         wall_rollout_s: time.rollout_s,
         wall_update_s: time.update_s,
-        wall_sps: batch as f64 / time.total_s.max(1e-12),
+        wall_sps: counters.batch as f64 / time.total_s.max(1e-12),
     }
 }
