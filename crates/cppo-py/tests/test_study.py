@@ -93,11 +93,16 @@ def test_shipped_studies_parse_and_expand():
         ("[[variants]]\nname = 'a'\nmethod_overrides = { sac = {} }\n", "sac: not a method"),
         ("[[variants]]\nname = 'a'\n[[variants]]\nname = 'a'\n", "name 'a' appears twice"),
         ("[study\n", "x.toml"),
+        (
+            "[[variants]]\nname = 'a'\noverrides = { ppo = { epochs = 0 } }\n",
+            "variants.a: method cppo: ",
+        ),
+        ("[[variants]]\nname = 'b'\noverrides = { ppo = { epoch = 3 } }\n", "epoch"),
     ],
 )
 def test_bad_study_files_name_the_key(text, message):
     with pytest.raises(StudyError, match=None) as e:
-        parse_study(text, "x.toml").runs()
+        parse_study(text, "x.toml").validate()
     assert message in str(e.value)
 
 

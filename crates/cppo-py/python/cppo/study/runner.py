@@ -133,6 +133,7 @@ def run(
             )
     _write_json(resolved, spec.to_dict())
 
+    spec.validate()
     runs = spec.runs()
     results = load_results(out, runs)
     pending = [r for r in runs if r.id not in results]

@@ -183,6 +183,27 @@ class StudySpec:
                     )
         return out
 
+    def validate(self) -> StudySpec:
+        """Resolves every method's experiment config in every variant (the trainer's own
+        validation), so that a bad override fails here, naming the variant, the method and
+        the field, before any run starts."""
+        from cppo.training import resolved_experiment_config
+
+        seen = set()
+        for r in self.runs():
+            if (r.variant, r.method) in seen:
+                continue
+            seen.add((r.variant, r.method))
+            try:
+                resolved_experiment_config(
+                    method=r.builtin, config=r.config, overrides=r.overrides or None
+                )
+            except (ValueError, TypeError) as e:
+                raise StudyError(
+                    f"{self.path}: variants.{r.variant}: method {r.method}: {e}"
+                ) from None
+        return self
+
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 

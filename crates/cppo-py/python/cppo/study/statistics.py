@@ -80,10 +80,11 @@ def aggregates(scores: dict[str, np.ndarray], spec: StudySpec, salt: int) -> dic
 def _curve(
     xs: list[np.ndarray], ys: list[np.ndarray], spec: StudySpec, salt: int
 ) -> dict[str, Any]:
-    """Each run's (x, y) interpolated onto a grid up to the shortest run's end; the mean over
-    runs with its interval at every point."""
+    """Each run's (x, y) interpolated onto a grid over the span every run covers; the mean
+    over runs with its interval at every point."""
+    start = max(float(x[0]) for x in xs)
     end = min(float(x[-1]) for x in xs)
-    grid = np.linspace(0.0, end, CURVE_POINTS)
+    grid = np.linspace(start, max(start, end), CURVE_POINTS)
     table = np.stack([np.interp(grid, x, y) for x, y in zip(xs, ys)])  # [runs, points]
     # One bootstrap over runs for every point at once.
     point, ci = _interval({"m": table}, lambda t: np.mean(t, axis=0), spec, salt)
@@ -100,10 +101,9 @@ def efficiency(results: list[dict[str, Any]], spec: StudySpec, salt: int) -> dic
     curves = [r["validation"] for r in results if r["validation"]["episodes_total"]]
     if not curves:
         return {}
-    ys = [np.concatenate([[0.0], np.asarray(c["success"])]) for c in curves]
-    by_episodes = [np.concatenate([[0.0], np.asarray(c["episodes_total"])]) for c in curves]
-    by_seconds = [np.concatenate([[0.0], np.asarray(c["wall_train_s"])]) for c in curves]
-    # The curves start at (0, 0): no policy has succeeded before training.
+    ys = [np.asarray(c["success"]) for c in curves]
+    by_episodes = [np.asarray(c["episodes_total"]) for c in curves]
+    by_seconds = [np.asarray(c["wall_train_s"]) for c in curves]
     return {
         "episodes": _curve(by_episodes, ys, spec, salt),
         "seconds": _curve(by_seconds, ys, spec, salt + 1),
