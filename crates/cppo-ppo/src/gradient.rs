@@ -204,6 +204,101 @@ fn add_assign(sum: &mut [f32], x: &[f32]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::activation::Activation;
+    use crate::network::{MlpActorCritic, ParamGroup};
+    use crate::ppo_loss::{log_softmax, policy_loss_and_grad, value_loss_and_grad};
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn chunked_gradient_equals_the_whole_minibatch_gradient() {
+        let (d, a, rows) = (7, 5, 640);
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        let mut net = MlpActorCritic::new(d, a, &[16], &[8], Activation::Tanh, &mut rng);
+        let mut ro = RolloutBuffer::new(rows, 1, d);
+        ro.obs
+            .iter_mut()
+            .for_each(|x| *x = rng.gen_range(-1.0..1.0));
+        let mut lp = vec![0.0f64; a];
+        let mut logits = vec![0.0f32; rows * a];
+        net.actor_forward(&ro.obs, rows, &mut logits);
+        for k in 0..rows {
+            ro.actions[k] = rng.gen_range(0..a as u32);
+            log_softmax(&logits[k * a..(k + 1) * a], &mut lp);
+            // Old log-probabilities near the current ones: all three clipping regimes occur.
+            ro.log_probs[k] = (lp[ro.actions[k] as usize] + rng.gen_range(-0.4..0.4)) as f32;
+            ro.advantages[k] = rng.gen_range(-2.0..2.0);
+            ro.returns[k] = rng.gen_range(-1.0..1.0);
+            ro.values[k] = ro.returns[k] + rng.gen_range(-0.5..0.5);
+        }
+        let cfg = PpoConfig {
+            entropy_coef: 0.03,
+            value_clip: Some(0.2),
+            ..PpoConfig::default()
+        };
+        // A shuffled minibatch of all rows, as the update draws it.
+        let mut idx: Vec<usize> = (0..rows).collect();
+        idx.reverse();
+        let scale = AdvantageScale::of(idx.iter().map(|&k| ro.advantages[k]));
+        let actor_len = net.params(ParamGroup::Actor).len();
+        let critic_len = net.params(ParamGroup::Critic).len();
+        let mut chunked = MinibatchGradient::new(&net, rows, actor_len, critic_len);
+        let (mut ga, mut gc) = (vec![0.0; actor_len], vec![0.0; critic_len]);
+        let losses = chunked.compute(&net, &ro, &idx, Some(scale), 0.2, &cfg, &mut ga, &mut gc);
+
+        // The same minibatch in one piece through the single-caller API.
+        let gather = |v: &[f32]| idx.iter().map(|&k| v[k]).collect::<Vec<f32>>();
+        let obs: Vec<f32> = idx
+            .iter()
+            .flat_map(|&k| ro.obs[k * d..(k + 1) * d].to_vec())
+            .collect();
+        let adv: Vec<f32> = gather(&ro.advantages)
+            .into_iter()
+            .map(|v| scale.apply(v))
+            .collect();
+        let actions: Vec<u32> = idx.iter().map(|&k| ro.actions[k]).collect();
+        net.actor_forward(&obs, rows, &mut logits);
+        let mut d_logits = vec![0.0; rows * a];
+        let pl = policy_loss_and_grad(
+            &logits,
+            a,
+            &actions,
+            &gather(&ro.log_probs),
+            &adv,
+            0.2,
+            cfg.entropy_coef,
+            &mut d_logits,
+            &mut lp,
+        );
+        let mut values = vec![0.0; rows];
+        net.critic_forward(&obs, rows, &mut values);
+        let mut d_values = vec![0.0; rows];
+        let vl = value_loss_and_grad(
+            &values,
+            &gather(&ro.returns),
+            &gather(&ro.values),
+            cfg.value_clip,
+            cfg.value_loss_coef,
+            &mut d_values,
+        );
+        net.actor_backward(&obs, &d_logits);
+        net.critic_backward(&obs, &d_values);
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-5 * (1.0 + y.abs());
+        assert!(pl.clip_fraction > 0.05 && pl.clip_fraction < 0.95);
+        assert!(close(losses.policy.policy_loss, pl.policy_loss));
+        assert!(close(losses.policy.entropy, pl.entropy));
+        assert!(close(losses.policy.approx_kl, pl.approx_kl));
+        assert_eq!(losses.policy.clip_fraction, pl.clip_fraction);
+        assert!(close(losses.value_loss, vl));
+        for (group, got) in [(ParamGroup::Actor, &ga), (ParamGroup::Critic, &gc)] {
+            let want = net.params_and_grads_mut(group).1.to_vec();
+            for (i, (&g, &w)) in got.iter().zip(&want).enumerate() {
+                assert!(
+                    close(g as f64, w as f64),
+                    "{group:?} gradient {i}: {g} vs {w}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn advantage_scale_is_the_unbiased_standardisation() {
