@@ -17,9 +17,11 @@
 //! deterministic (no randomness at all).
 
 use crate::quirks::Quirks;
+use crate::road::conflict_zone::{ConflictZone, YieldingRule};
 use crate::road::network::RoadNetwork;
 use crate::road::regulation::{
-    enforce_road_rules, RegulationParams, RegulationParamsError, RegulationScratch,
+    enforce_first_come_first_served, enforce_road_rules, RegulationParams, RegulationParamsError,
+    RegulationScratch,
 };
 use crate::vehicle::behavior::{idm_act, NeighbourSearch, Others};
 use crate::vehicle::collision::{handle_collisions_with, CollisionRules};
@@ -141,6 +143,9 @@ pub struct SimClock {
 #[derive(Debug, Clone, Default)]
 pub struct Scratch {
     pub regulation: RegulationScratch,
+    /// The conflict table and the reservations of [`YieldingRule::FirstComeFirstServed`]
+    /// (episode state: [`World::clear_traffic_state`] forgets the reservations).
+    pub conflict_zone: ConflictZone,
 }
 
 /// What happened in one frame.
@@ -194,20 +199,40 @@ fn road_step(
             .road_steps
             .is_multiple_of(params.regulation_period_steps());
     if regulation_ran {
-        enforce_road_rules(
-            vehicles,
-            network,
-            &params.regulation,
-            &params.quirks,
-            &mut scratch.regulation,
-        );
+        match params.regulation.yielding {
+            YieldingRule::HighwayEnv => enforce_road_rules(
+                vehicles,
+                network,
+                &params.regulation,
+                &params.quirks,
+                &mut scratch.regulation,
+            ),
+            YieldingRule::FirstComeFirstServed => enforce_first_come_first_served(
+                vehicles,
+                network,
+                &params.regulation,
+                &params.quirks,
+                &mut scratch.regulation,
+                &mut scratch.conflict_zone,
+                clock.road_steps,
+                params.regulation_period_steps() as f64 * dt,
+            ),
+        }
     }
+    let hold_when_yielding = params.regulation.yielding == YieldingRule::FirstComeFirstServed;
     for v in vehicles.iter_mut() {
         if v.kind == VehicleKind::Idm {
             // IDMVehicle.step advances the MOBIL clock before moving.
             v.timer_s += dt;
         }
         kinematics::step(v, dt, network);
+        if v.is_yielding && v.speed < 0.0 && hold_when_yielding {
+            // IDM towards a target speed of 0 overshoots below 0 and back every frame; a
+            // waiting vehicle then rolls back and forth and its steering, divided by the
+            // tiny speed, turns it into the vehicle beside it. Under the reservation rule
+            // a yielding vehicle does not roll backwards.
+            v.speed = 0.0;
+        }
     }
     for i in 0..vehicles.len() {
         for j in i + 1..vehicles.len() {
@@ -393,6 +418,12 @@ impl World {
             command,
             on_frame,
         );
+    }
+
+    /// Forget the traffic state kept outside the vehicles (the box reservations), for a new
+    /// episode in this world: vehicle ids are reused.
+    pub fn clear_traffic_state(&mut self) {
+        self.scratch.conflict_zone.clear_requests();
     }
 
     /// `_clear_vehicles`: see [`remove_leaving_vehicles`].

@@ -1,5 +1,7 @@
-//! The road: lanes, the lane graph, the intersection builder and right-of-way regulation.
+//! The road: lanes, the lane graph, the intersection builder, right-of-way regulation and
+//! the first-come-first-served reservation of the box.
 
+pub mod conflict_zone;
 pub mod file;
 pub mod intersection;
 pub mod lane;

@@ -5,10 +5,13 @@
 //! constant speed for 11 instants (0.25 s … 2.75 s), and for every pair i < j in list order
 //! whose predicted boxes (1.5 L × 0.9 W) overlap at the same instant makes the one with
 //! the lower lane priority (or, on a tie, the one behind) yield: target speed 0. The ego
-//! (an MDP vehicle) never yields.
+//! (an MDP vehicle) never yields. [`enforce_first_come_first_served`] keeps this rule for
+//! the pairs with the ego only and reserves the box among the other vehicles instead
+//! ([`crate::road::conflict_zone`]).
 
 use crate::math::Vec2;
 use crate::quirks::Quirks;
+use crate::road::conflict_zone::{ConflictZone, YieldingRule};
 use crate::road::network::{LaneIndex, RoadNetwork};
 use crate::vehicle::collision::{rotated_rectangles_intersect, RotatedRect};
 use crate::vehicle::controller::predict_along_route;
@@ -35,6 +38,9 @@ pub struct RegulationParams {
     pub conflict_length_factor: f64,
     /// Box of the conflict test: width = this × vehicle width. Default 0.9.
     pub conflict_width_factor: f64,
+    /// How surrounding vehicles give way to each other. Default highway-env's rule; the
+    /// first-come-first-served reservation of the box is [`enforce_first_come_first_served`].
+    pub yielding: YieldingRule,
 }
 
 impl Default for RegulationParams {
@@ -46,6 +52,7 @@ impl Default for RegulationParams {
             prediction_step_s: 0.25,
             conflict_length_factor: 1.5,
             conflict_width_factor: 0.9,
+            yielding: YieldingRule::HighwayEnv,
         }
     }
 }
@@ -291,6 +298,41 @@ pub fn enforce_road_rules(
     scratch: &mut RegulationScratch,
 ) {
     release_yielding(vehicles, network, params, quirks);
+    resolve_conflicts(vehicles, network, params, quirks, scratch, |_, _| true);
+}
+
+/// The regulation with first-come-first-served reservation of the box among surrounding
+/// vehicles ([`crate::road::conflict_zone`]): release, highway-env's rule for the pairs
+/// with a controlled vehicle (the ego) only, then the reservation. `tick` is the road
+/// step, `period_s` the time to the next enforcement.
+#[allow(clippy::too_many_arguments)]
+pub fn enforce_first_come_first_served(
+    vehicles: &mut [Vehicle],
+    network: &RoadNetwork,
+    params: &RegulationParams,
+    quirks: &Quirks,
+    scratch: &mut RegulationScratch,
+    zone: &mut ConflictZone,
+    tick: u64,
+    period_s: f64,
+) {
+    release_yielding(vehicles, network, params, quirks);
+    resolve_conflicts(vehicles, network, params, quirks, scratch, |a, b| {
+        a.kind != VehicleKind::Idm || b.kind != VehicleKind::Idm
+    });
+    zone.enforce(vehicles, network, tick, period_s, make_yield);
+}
+
+/// Make one vehicle of every predicted conflict between the pairs `(i, j)`, i < j, that
+/// `pairs` selects yield (highway-env's pair order and `respect_priorities`).
+fn resolve_conflicts(
+    vehicles: &mut [Vehicle],
+    network: &RoadNetwork,
+    params: &RegulationParams,
+    quirks: &Quirks,
+    scratch: &mut RegulationScratch,
+    pairs: impl Fn(&Vehicle, &Vehicle) -> bool,
+) {
     scratch.prepare_times(params);
     let n = scratch.times.len();
     if n == 0 || vehicles.len() < 2 {
@@ -313,6 +355,9 @@ pub fn enforce_road_rules(
     for i in 0..vehicles.len() - 1 {
         for j in i + 1..vehicles.len() {
             let (vi, vj) = (&vehicles[i], &vehicles[j]);
+            if !pairs(vi, vj) {
+                continue;
+            }
             let conflict = poses_conflict(
                 vi,
                 &poses[i * n..(i + 1) * n],
