@@ -5,6 +5,7 @@ use crate::error::ExperimentError;
 use crate::evaluation::{csv_field, EvalRow};
 use cppo_plot::{
     plot_curves, plot_rates, savgol_filter, CurveOptions, RateOptions, RateSeries, Series,
+    ZoomPanel,
 };
 use std::path::Path;
 
@@ -102,18 +103,59 @@ pub fn reward_series(
     })
 }
 
+/// The early stages get a zoomed panel when they end within this fraction of the episodes
+/// (the paper's stages 1 and 2 end at 2,000 and 5,000 of 100,000: 5 % of the width).
+const ZOOM_WHEN_EARLY_STAGES_WITHIN: f64 = 0.25;
+/// The zoomed panel runs this far past the last switch, so that the start of the last stage
+/// shows too.
+const ZOOM_PAST_LAST_SWITCH: f64 = 1.5;
+
+/// A panel zoomed on the stages before the last switch when they are a small part of the
+/// run, `None` otherwise (no switch, or early stages wide enough to read).
+pub fn early_stages_zoom(switches: &[(f64, String)], last_episode: f64) -> Option<ZoomPanel> {
+    let last_switch = switches.iter().map(|(x, _)| *x).fold(f64::NAN, f64::max);
+    if !(last_switch.is_finite() && last_episode > 0.0)
+        || last_switch > ZOOM_WHEN_EARLY_STAGES_WITHIN * last_episode
+    {
+        return None;
+    }
+    let x_max = (last_switch * ZOOM_PAST_LAST_SWITCH).round().max(2.0);
+    Some(ZoomPanel {
+        x_max,
+        title: format!("episodes 1–{} (the early stages)", thousands(x_max as u64)),
+    })
+}
+
+/// 12345 as "12,345".
+fn thousands(n: u64) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
 /// Writes `reward_curves.png` and `.svg` into `out`, with dashed lines at `switches`
-/// (episode, label).
+/// (episode, label), and a panel zoomed on the early stages when they are short.
 pub fn write_reward_curves(
     out: &Path,
     series: &[Series],
     switches: &[(f64, String)],
 ) -> Result<(), ExperimentError> {
+    let last_episode = series
+        .iter()
+        .filter_map(|s| s.x.last().copied())
+        .fold(0.0, f64::max);
     let opts = CurveOptions {
         title: "Episode reward during training (Savitzky–Golay smoothed)".into(),
         x_label: "episode".into(),
         y_label: "episode reward".into(),
         vertical_markers: switches.to_vec(),
+        zoom: early_stages_zoom(switches, last_episode),
         ..CurveOptions::default()
     };
     let png = out.join("reward_curves.png");
@@ -195,6 +237,24 @@ mod tests {
         assert_eq!(two.x.len(), 40);
         assert!((lo[5] - 5.0).abs() < 1e-9 && (hi[5] - 7.0).abs() < 1e-9);
         assert!((two.y[5] - 6.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn short_early_stages_get_a_zoomed_panel() {
+        let switches = |xs: &[f64]| -> Vec<(f64, String)> {
+            xs.iter().map(|x| (*x, format!("at {x}"))).collect()
+        };
+        // The paper's budgets: stages end at 2,000 and 5,000 of 100,000 episodes.
+        let zoom = early_stages_zoom(&switches(&[2_164.0, 5_210.0]), 100_000.0).unwrap();
+        assert_eq!(zoom.x_max, 7_815.0);
+        assert_eq!(zoom.title, "episodes 1–7,815 (the early stages)");
+        // Early stages a third of the run are readable without one.
+        assert!(early_stages_zoom(&switches(&[36.0, 67.0]), 95.0).is_none());
+        // No switches (a PPO baseline alone), no zoom.
+        assert!(early_stages_zoom(&[], 1_000.0).is_none());
+        assert_eq!(thousands(999), "999");
+        assert_eq!(thousands(1_000), "1,000");
+        assert_eq!(thousands(1_234_567), "1,234,567");
     }
 
     #[test]

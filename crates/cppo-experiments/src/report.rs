@@ -5,12 +5,15 @@
 //! highway-env's dynamics ([`crate::reproduce::on_highway_env_dynamics`]: same policies, same
 //! seeds), the setting the paper's figures were measured in.
 
+use crate::curriculum::{StageConfig, StageEndReason};
 use crate::error::ExperimentError;
 use crate::evaluation::{EvalReport, EvalRow};
 use crate::experiment_config::{ExperimentConfig, StageClip};
+use crate::figures::early_stages_zoom;
 use crate::method::Method;
 use crate::paper::{format_hms, paper_rates, paper_train_seconds};
 use crate::reproduce::{time_to_success, MethodOutcome, ReproduceOutcome};
+use crate::run_dir::StageSummary;
 use cppo_env::config::CountRange;
 use std::fmt::Write as _;
 
@@ -39,6 +42,71 @@ fn clip(c: &StageClip) -> String {
             .collect::<Vec<_>>()
             .join(", then "),
     }
+}
+
+/// CPPO success rates (%) this reproduction aims for on its trained task, per N_sv: at
+/// least the paper's at every N_sv, more where the paper leaves room (docs/EXPERIMENTS.md,
+/// "Against the targets").
+pub const CPPO_TARGETS_PCT: [(u32, f64); 4] = [(0, 99.5), (2, 97.0), (4, 93.0), (6, 88.0)];
+
+/// The headline's target cell: the target, and whether the rate met it, visible without
+/// comparing numbers.
+fn target_cell(success_pct: f64, target_pct: f64) -> String {
+    if success_pct >= target_pct {
+        format!("≥ {target_pct} ✓ met")
+    } else {
+        format!("≥ {target_pct} **✗ miss**")
+    }
+}
+
+/// 12345 as "12,345".
+fn thousands(n: u64) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// What the stage table's episode ranges mean when a stage ran past its episode budget: a
+/// switch waits for the end of the PPO update in progress. From the run's own stage ends;
+/// `None` when no stage overran.
+fn stage_overrun_note(
+    stages: &[StageConfig],
+    done: &[StageSummary],
+    batch: usize,
+) -> Option<String> {
+    let overruns: Vec<String> = stages
+        .iter()
+        .zip(done)
+        .enumerate()
+        .filter_map(|(i, (st, d))| {
+            let budget = st.episodes?;
+            let ran = d.end_episode.saturating_sub(d.start_episode);
+            (d.end_reason == StageEndReason::Budget && ran > budget).then(|| {
+                format!(
+                    "stage {} ran to episode {} (a budget of {} episodes from episode {})",
+                    i + 1,
+                    thousands(d.end_episode),
+                    thousands(budget),
+                    thousands(d.start_episode + 1)
+                )
+            })
+        })
+        .collect();
+    if overruns.is_empty() {
+        return None;
+    }
+    Some(format!(
+        "A stage switch waits for the end of the PPO update in progress (an update collects {batch} \
+         environment steps, and every episode that ends in them counts), so a stage runs a little \
+         past its budget: {}.",
+        overruns.join("; ")
+    ))
 }
 
 fn row_of(rep: &[EvalRow], n: u32) -> Option<&EvalRow> {
@@ -163,6 +231,25 @@ fn settings(s: &mut String, cfg: &ExperimentConfig) {
     );
 }
 
+/// CPPO's stage switches (finished episodes before each later stage) in its first run, and
+/// that run's episode count, as the reward-curve figure marks them.
+fn switch_episodes(o: &ReproduceOutcome) -> Option<(Vec<f64>, f64)> {
+    let run = o
+        .methods
+        .iter()
+        .find(|m| m.method == Method::Cppo)?
+        .runs
+        .first()?;
+    let at: Vec<f64> = run
+        .summary
+        .stages
+        .iter()
+        .skip(1)
+        .map(|st| st.start_episode as f64)
+        .collect();
+    (!at.is_empty()).then_some((at, run.summary.episodes as f64))
+}
+
 /// The report text.
 pub fn report_markdown(o: &ReproduceOutcome) -> Result<String, ExperimentError> {
     let mut s = String::new();
@@ -211,7 +298,7 @@ pub fn report_markdown(o: &ReproduceOutcome) -> Result<String, ExperimentError> 
             "| N_sv | CPPO success % (ours, trained task) | ours, highway-env's dynamics | paper | our target (trained task) |"
         );
         let _ = writeln!(s, "|---:|---:|---:|---:|---:|");
-        for (n, target) in [(0, "99.5"), (2, "97"), (4, "93"), (6, "88")] {
+        for (n, target) in CPPO_TARGETS_PCT {
             if let Some(r) = row_of(&cppo.pooled, n) {
                 let paper =
                     paper_rates(Method::Cppo, n).map_or("–".to_string(), |p| format!("{}", p[0]));
@@ -219,12 +306,19 @@ pub fn report_markdown(o: &ReproduceOutcome) -> Result<String, ExperimentError> 
                     .map_or("–".to_string(), |r| format!("{:.1}", r.success));
                 let _ = writeln!(
                     s,
-                    "| {n} | {:.1} | {he} | {paper} | ≥ {target} |",
-                    r.success
+                    "| {n} | {:.1} | {he} | {paper} | {} |",
+                    r.success,
+                    target_cell(r.success, target)
                 );
             }
         }
-        let _ = writeln!(s);
+        let _ = writeln!(
+            s,
+            "\n**Our target** is the CPPO success rate this reproduction aims for on its trained \
+             task: at least the paper's at every N_sv, and more where the paper leaves room \
+             (docs/EXPERIMENTS.md, \"Against the targets\"). ✓ met or **✗ miss** compares the \
+             pooled rate in the second column with it.\n"
+        );
     }
 
     let _ = writeln!(s, "## Table II: training time\n");
@@ -409,10 +503,29 @@ pub fn report_markdown(o: &ReproduceOutcome) -> Result<String, ExperimentError> 
         s,
         "![Episode reward during training](reward_curves.png)\n\n`reward_curves.png` / `.svg` (data in \
          `reward_curves.csv`): episode reward vs episode, Savitzky–Golay window {} and order {}{}; dashed \
-         lines mark CPPO's stage switches.\n",
+         lines mark CPPO's stage switches{}.{}\n",
         o.config.plot.savgol_window,
         o.config.plot.savgol_order,
-        if k > 1 { ", mean over seeds with min–max bands" } else { "" }
+        if k > 1 { ", mean over seeds with min–max bands" } else { "" },
+        switch_episodes(o).map_or(String::new(), |(at, _)| format!(
+            " (after episodes {}, where seed {}'s stages ended)",
+            at.iter()
+                .map(|e| thousands(*e as u64))
+                .collect::<Vec<_>>()
+                .join(" and "),
+            o.config.first_seed
+        )),
+        switch_episodes(o)
+            .and_then(|(at, last)| {
+                let switches: Vec<(f64, String)> =
+                    at.iter().map(|e| (*e, String::new())).collect();
+                early_stages_zoom(&switches, last)
+            })
+            .map_or(String::new(), |z| format!(
+                " The right-hand panel repeats {} with its own reward axis: the early stages \
+                 are a few per cent of the run.",
+                z.title.replace(" (the early stages)", "")
+            ))
     );
     let _ = writeln!(
         s,
@@ -472,6 +585,13 @@ pub fn report_markdown(o: &ReproduceOutcome) -> Result<String, ExperimentError> 
             );
         }
         let _ = writeln!(s);
+        if let Some(note) = stage_overrun_note(
+            &m.config.curriculum.stages,
+            &run.summary.stages,
+            m.config.ppo.batch_size(),
+        ) {
+            let _ = writeln!(s, "{note}\n");
+        }
     }
     if let Some(m) = o.methods.first() {
         settings(&mut s, &m.config);
@@ -503,4 +623,78 @@ pub fn write_report(o: &ReproduceOutcome) -> Result<(), ExperimentError> {
     let path = o.out.join("report.md");
     let text = report_markdown(o)?;
     crate::training_run::write_text(&path, &text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::curriculum::StageConfig;
+    use cppo_env::config::CountRange;
+
+    fn stage(episodes: Option<u64>) -> StageConfig {
+        StageConfig {
+            name: String::new(),
+            vehicles: CountRange::Fixed(0),
+            episodes,
+            steps: episodes.is_none().then_some(1_000),
+            promotion: None,
+            clip: StageClip::Constant(0.2),
+        }
+    }
+
+    fn done(start: u64, end: u64, end_reason: StageEndReason) -> StageSummary {
+        StageSummary {
+            name: String::new(),
+            vehicles: CountRange::Fixed(0),
+            start_episode: start,
+            end_episode: end,
+            env_steps: 0,
+            end_reason,
+            wall_train_s: 0.0,
+            policy: String::new(),
+        }
+    }
+
+    #[test]
+    fn a_missed_target_is_marked() {
+        assert_eq!(target_cell(97.0, 97.0), "≥ 97 ✓ met");
+        assert_eq!(target_cell(95.5, 97.0), "≥ 97 **✗ miss**");
+        assert_eq!(target_cell(100.0, 99.5), "≥ 99.5 ✓ met");
+    }
+
+    #[test]
+    fn stage_overruns_are_stated_from_the_runs_stage_ends() {
+        let stages = [stage(Some(2_000)), stage(Some(3_000)), stage(Some(95_000))];
+        let ends = [
+            done(0, 2_164, StageEndReason::Budget),
+            done(2_164, 5_210, StageEndReason::Budget),
+            done(5_210, 100_230, StageEndReason::Budget),
+        ];
+        let note = stage_overrun_note(&stages, &ends, 4_096).unwrap();
+        assert!(
+            note.contains("an update collects 4096 environment steps"),
+            "{note}"
+        );
+        assert!(
+            note.contains(
+                "stage 1 ran to episode 2,164 (a budget of 2,000 episodes from episode 1)"
+            ),
+            "{note}"
+        );
+        assert!(
+            note.contains(
+                "stage 2 ran to episode 5,210 (a budget of 3,000 episodes from episode 2,165)"
+            ),
+            "{note}"
+        );
+        assert!(note.contains("stage 3 ran to episode 100,230"), "{note}");
+        // Exactly on budget, ended by promotion, or budgeted in steps: nothing to say.
+        let exact = [done(0, 2_000, StageEndReason::Budget)];
+        assert_eq!(stage_overrun_note(&stages[..1], &exact, 4_096), None);
+        let promoted = [done(0, 2_300, StageEndReason::Promotion)];
+        assert_eq!(stage_overrun_note(&stages[..1], &promoted, 4_096), None);
+        let steps = [done(0, 2_300, StageEndReason::Budget)];
+        assert_eq!(stage_overrun_note(&[stage(None)], &steps, 4_096), None);
+        assert_eq!(thousands(100_230), "100,230");
+    }
 }

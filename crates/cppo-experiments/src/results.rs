@@ -210,4 +210,29 @@ mod tests {
             ]
         );
     }
+
+    #[test]
+    fn zero_width_interval_ends_print_0_and_100_not_6_9e_16() {
+        // All successes in every seed: the pooled interval ends on exactly 0 and 100 %, and
+        // the tables and the JSON show 0 and 100, not 6.9e-16 or 99.99999999999999.
+        let rows = pool_reports(&[report(10, 0), report(10, 0), report(10, 0)]);
+        let r = &rows[0];
+        assert_eq!(r.success_ci[1], 100.0);
+        for ci in [r.collision_ci, r.timeout_ci, r.offroad_ci] {
+            assert_eq!(ci[0], 0.0);
+        }
+        let rep = EvalReport {
+            driver: "x".into(),
+            seed: 0,
+            rows: rows.clone(),
+            failures: Vec::new(),
+        };
+        let md = rep.to_markdown();
+        assert!(
+            md.contains("100.0 (88.6–100.0)") && md.contains("0.0 (0.0–11.4)"),
+            "{md}"
+        );
+        let json = serde_json::to_string(&rows).unwrap();
+        assert!(!json.contains("e-") && !json.contains("99.9999"), "{json}");
+    }
 }

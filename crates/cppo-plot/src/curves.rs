@@ -46,7 +46,23 @@ pub struct CurveOptions {
     /// Dashed vertical lines with a label at the top, e.g. curriculum stage switches
     /// `(2000.0, "stage 2")`. Default none.
     pub vertical_markers: Vec<(f64, String)>,
+    /// A second, narrower panel to the right of the main plot showing the first episodes
+    /// only, with its own y range (e.g. a curriculum's short first stages, a few per cent of
+    /// the x range). Default none.
+    pub zoom: Option<ZoomPanel>,
 }
+
+/// The zoomed panel of a line plot: x from the data's start to `x_max`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ZoomPanel {
+    /// Right end of the zoomed x range (greater than the smallest x).
+    pub x_max: f64,
+    /// Caption above the panel (empty: none).
+    pub title: String,
+}
+
+/// Share of the width the main plot keeps when there is a zoomed panel.
+const MAIN_PANEL_FRACTION: f64 = 0.66;
 
 impl Default for CurveOptions {
     fn default() -> Self {
@@ -57,6 +73,7 @@ impl Default for CurveOptions {
             width_px: DEFAULT_WIDTH_PX,
             height_px: DEFAULT_HEIGHT_PX,
             vertical_markers: Vec::new(),
+            zoom: None,
         }
     }
 }
@@ -69,6 +86,14 @@ impl CurveOptions {
             if !x.is_finite() {
                 return Err(PlotError::InvalidOptions(format!(
                     "CurveOptions.vertical_markers[{i}] ('{label}') is at x = {x}, expected a finite number"
+                )));
+            }
+        }
+        if let Some(zoom) = &self.zoom {
+            if !zoom.x_max.is_finite() {
+                return Err(PlotError::InvalidOptions(format!(
+                    "CurveOptions.zoom.x_max = {}, expected a finite number",
+                    zoom.x_max
                 )));
             }
         }
@@ -105,10 +130,28 @@ impl Series {
     }
 }
 
-/// Data extent of the figure, axes padded for breathing room.
+/// Data extent of the figure, axes padded for breathing room; the zoomed panel's own.
 struct Axes {
     x: (f64, f64),
     y: (f64, f64),
+    zoom: Option<((f64, f64), (f64, f64))>,
+}
+
+/// The y extent (values and bands) of the points with `x <= x_max`; `None` if there are none.
+fn y_extent_up_to(series: &[Series], x_max: f64) -> Option<(f64, f64)> {
+    let mut values = Vec::new();
+    for s in series {
+        for (i, x) in s.x.iter().enumerate() {
+            if *x <= x_max {
+                values.push(s.y[i]);
+                if let Some((low, high)) = &s.band {
+                    values.push(low[i]);
+                    values.push(high[i]);
+                }
+            }
+        }
+    }
+    (!values.is_empty()).then(|| min_max(&values))
 }
 
 fn validate_all(series: &[Series], opts: &CurveOptions) -> Result<Axes> {
@@ -134,9 +177,23 @@ fn validate_all(series: &[Series], opts: &CurveOptions) -> Result<Axes> {
     check_magnitude("y values", y_lo, y_hi)?;
     // Lines run edge to edge in x, like most training-curve figures; y gets headroom.
     let x = padded_range(x_lo, x_hi, 0.0);
+    let zoom = match &opts.zoom {
+        None => None,
+        Some(z) => {
+            if z.x_max <= x_lo {
+                return Err(PlotError::InvalidOptions(format!(
+                    "CurveOptions.zoom.x_max = {}, expected more than the smallest x ({x_lo})",
+                    z.x_max
+                )));
+            }
+            let (lo, hi) = y_extent_up_to(series, z.x_max).unwrap_or((y_lo, y_hi));
+            Some(((x_lo, z.x_max), padded_range(lo, hi, 0.06)))
+        }
+    };
     Ok(Axes {
         x,
         y: padded_range(y_lo, y_hi, 0.06),
+        zoom,
     })
 }
 
@@ -147,16 +204,88 @@ fn draw<DB: DrawingBackend>(
     opts: &CurveOptions,
     axes: &Axes,
 ) -> Result<()> {
+    let area = if opts.title.is_empty() {
+        root.clone()
+    } else {
+        root.titled(&opts.title, layout.title_font())
+            .map_err(draw_error)?
+    };
+    let Some((zoom_x, zoom_y)) = axes.zoom else {
+        let main = Panel {
+            x: axes.x,
+            y: axes.y,
+            legend: true,
+            caption: "",
+        };
+        return draw_panel(&area, layout, series, opts, &main);
+    };
+    let main_w = (f64::from(layout.width_px) * MAIN_PANEL_FRACTION).round() as u32;
+    let (left, right) = area.split_horizontally(main_w);
+    let main = Panel {
+        x: axes.x,
+        y: axes.y,
+        legend: true,
+        caption: "",
+    };
+    draw_panel(&left, &layout.with_width(main_w), series, opts, &main)?;
+    // The zoomed panel shows the points up to its right end only.
+    let clipped: Vec<Series> = series
+        .iter()
+        .map(|s| {
+            let n = s.x.iter().take_while(|x| **x <= zoom_x.1).count();
+            Series {
+                name: s.name.clone(),
+                x: s.x[..n].to_vec(),
+                y: s.y[..n].to_vec(),
+                band: s
+                    .band
+                    .as_ref()
+                    .map(|(low, high)| (low[..n].to_vec(), high[..n].to_vec())),
+            }
+        })
+        .filter(|s| !s.x.is_empty())
+        .collect();
+    let caption = opts.zoom.as_ref().map_or("", |z| z.title.as_str());
+    let zoomed = Panel {
+        x: zoom_x,
+        y: zoom_y,
+        legend: false,
+        caption,
+    };
+    draw_panel(
+        &right,
+        &layout.with_width(layout.width_px - main_w),
+        &clipped,
+        opts,
+        &zoomed,
+    )
+}
+
+/// One plotting panel: its axes, whether it carries the legend, and its caption.
+struct Panel<'a> {
+    x: (f64, f64),
+    y: (f64, f64),
+    legend: bool,
+    caption: &'a str,
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    layout: &Layout,
+    series: &[Series],
+    opts: &CurveOptions,
+    panel: &Panel,
+) -> Result<()> {
     let mut builder = ChartBuilder::on(root);
     builder
         .margin(layout.margin())
         .margin_right(layout.margin_right())
         .x_label_area_size(layout.x_label_area());
-    if !opts.title.is_empty() {
-        builder.caption(&opts.title, layout.title_font());
+    if !panel.caption.is_empty() {
+        builder.caption(panel.caption, layout.axis_label_font());
     }
-    let (x0, x1) = axes.x;
-    let (y0, y1) = axes.y;
+    let (x0, x1) = panel.x;
+    let (y0, y1) = panel.y;
     builder.y_label_area_size(
         layout.y_label_area(&axis_ticks(y0, y1, Y_TICK_COUNT), !opts.y_label.is_empty()),
     );
@@ -204,7 +333,11 @@ fn draw<DB: DrawingBackend>(
     const CLOSE_LABEL_FRACTION: f64 = 0.12;
     let mut label_row = 0.0;
     let mut previous_label_at: Option<f64> = None;
-    for (x, label) in &opts.vertical_markers {
+    for (x, label) in opts
+        .vertical_markers
+        .iter()
+        .filter(|(x, _)| (x0..=x1).contains(x))
+    {
         chart
             .draw_series(DashedLineSeries::new(
                 [(*x, y0), (*x, y1)],
@@ -262,10 +395,10 @@ fn draw<DB: DrawingBackend>(
         .map(|s| s.name.as_str())
         .filter(|n| !n.is_empty())
         .collect();
-    if !names.is_empty() {
-        let corner = occupancy(series, opts, axes).best_legend_corner(
+    if panel.legend && !names.is_empty() {
+        let corner = occupancy(series, opts, panel).best_legend_corner(
             layout,
-            !opts.title.is_empty(),
+            !panel.caption.is_empty(),
             &names,
         );
         chart
@@ -283,9 +416,9 @@ fn draw<DB: DrawingBackend>(
 }
 
 /// Where the data and the marker labels are, in axis fractions.
-fn occupancy(series: &[Series], opts: &CurveOptions, axes: &Axes) -> Occupancy {
-    let (x0, x1) = axes.x;
-    let (y0, y1) = axes.y;
+fn occupancy(series: &[Series], opts: &CurveOptions, panel: &Panel) -> Occupancy {
+    let (x0, x1) = panel.x;
+    let (y0, y1) = panel.y;
     let mut occupancy = Occupancy::default();
     let to_axes = |x: &f64, y: &f64| (fraction(*x, x0, x1), fraction(*y, y0, y1));
     for s in series {

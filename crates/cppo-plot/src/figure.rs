@@ -86,6 +86,11 @@ impl Layout {
         }
     }
 
+    /// The same sizes for a part of the canvas `width_px` wide (one panel of several).
+    pub fn with_width(&self, width_px: u32) -> Self {
+        Self { width_px, ..*self }
+    }
+
     /// `design_px` at the 1000 × 600 design, scaled to this canvas (at least 1).
     pub fn px(&self, design_px: f64) -> i32 {
         ((design_px * self.scale).round() as i32).max(1)

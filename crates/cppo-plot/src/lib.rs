@@ -1,5 +1,6 @@
-//! Paper-style figures for the CPPO reproduction (issue 5): Savitzky–Golay-smoothed reward
-//! curves with curriculum stage switches, and success-rate plots with interval bars.
+//! Paper-style figures for the CPPO reproduction: Savitzky–Golay-smoothed reward curves with
+//! curriculum stage switches (and an optional panel zoomed on the first episodes), and
+//! success-rate plots with interval bars on an axis fitted to the data.
 //!
 //! A leaf crate: callers pass plain data. Figures are written as PNG and SVG, atomically and
 //! byte-for-byte deterministically. Text is drawn with DejaVu Sans compiled into the binary,
@@ -40,12 +41,14 @@ mod rates;
 mod savgol;
 
 pub use curves::{
-    plot_curves, plot_curves_png_bytes, plot_curves_svg_string, CurveOptions, Series,
+    plot_curves, plot_curves_png_bytes, plot_curves_svg_string, CurveOptions, Series, ZoomPanel,
 };
 pub use error::{PlotError, Result};
 pub use figure::{DEFAULT_HEIGHT_PX, DEFAULT_WIDTH_PX, MAX_SIDE_PX, MIN_HEIGHT_PX, MIN_WIDTH_PX};
 pub use marker::MarkerShape;
 pub use palette::{series_color, SERIES_COLORS};
 pub use plotters::style::RGBColor;
-pub use rates::{plot_rates, plot_rates_png_bytes, plot_rates_svg_string, RateOptions, RateSeries};
+pub use rates::{
+    fit_rate_axis, plot_rates, plot_rates_png_bytes, plot_rates_svg_string, RateOptions, RateSeries,
+};
 pub use savgol::{savgol_coefficients, savgol_filter};

@@ -1,5 +1,7 @@
 //! Success rate vs traffic density: one line with markers per method and a vertical interval
-//! bar (e.g. a 95 % Wilson interval) at each point, on a 0–100 % axis.
+//! bar (e.g. a 95 % Wilson interval) at each point. The y axis is fitted to the data (every
+//! interval whole, a little margin), so that methods between 93 and 100 % are not squeezed
+//! into the top twentieth of a 0–100 % axis.
 
 use crate::error::{PlotError, Result};
 use crate::figure::{
@@ -16,10 +18,31 @@ use std::path::Path;
 /// Slack allowed when checking `0 <= low <= rate <= high <= 100` (percent), for values that
 /// went through a round trip in text.
 const RATE_TOLERANCE_PCT: f64 = 1e-9;
-/// Y axis extent (percent): a little beyond 0–100 so that markers at the limits stay whole.
-const Y_AXIS_PCT: (f64, f64) = (-3.0, 103.0);
-/// At most this many y ticks: plotters then picks its step of 20 %, ticks 0, 20, …, 100.
-const Y_TICK_COUNT: usize = 6;
+/// Widest y axis (percent): a little beyond 0–100 so that markers at the limits stay whole.
+const Y_AXIS_LIMITS_PCT: (f64, f64) = (-3.0, 103.0);
+/// Margin beyond the lowest and highest interval bound, as a fraction of their span ...
+const Y_MARGIN_FRACTION: f64 = 0.08;
+/// ... and at least this much (percent), room for a marker's radius at 100 %.
+const Y_MIN_MARGIN_PCT: f64 = 1.0;
+/// Narrowest y axis (percent): a difference of a fraction of a percent is not blown up to
+/// fill the plot.
+const Y_MIN_SPAN_PCT: f64 = 5.0;
+/// At most this many y ticks (plotters picks round steps below it).
+const Y_TICK_COUNT: usize = 7;
+
+/// The y axis (percent) for interval bounds spanning `[low, high]`: the bounds with a
+/// margin, at least `Y_MIN_SPAN_PCT` wide (widened downwards first, since rates crowd at
+/// 100 %), within −3..103. Every bound lies inside the range.
+pub fn fit_rate_axis(low: f64, high: f64) -> (f64, f64) {
+    let (limit_lo, limit_hi) = Y_AXIS_LIMITS_PCT;
+    let (mut lo, mut hi) = (low.min(high), low.max(high));
+    if hi - lo < Y_MIN_SPAN_PCT {
+        lo = (hi - Y_MIN_SPAN_PCT).max(0.0);
+        hi = lo + Y_MIN_SPAN_PCT;
+    }
+    let margin = ((hi - lo) * Y_MARGIN_FRACTION).max(Y_MIN_MARGIN_PCT);
+    ((lo - margin).max(limit_lo), (hi + margin).min(limit_hi))
+}
 
 /// One method's rates with their interval bounds, all in percent.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -108,6 +131,7 @@ impl RateSeries {
 /// series are pushed so their interval bars do not hide each other.
 struct Axes {
     x: (f64, f64),
+    y: (f64, f64),
     tick_count: usize,
     dodge: f64,
 }
@@ -146,8 +170,11 @@ fn validate_all(series: &[RateSeries], opts: &RateOptions) -> Result<Axes> {
     };
     // One tick per data spacing: plotters' "nice" steps then land on the N_sv values.
     let tick_count = (((hi - lo) / spacing).round() as usize + 1).clamp(2, 12);
+    let (low, _) = min_max(series.iter().flat_map(|s| &s.low_pct));
+    let (_, high) = min_max(series.iter().flat_map(|s| &s.high_pct));
     Ok(Axes {
         x: (lo - 0.5 * spacing, hi + 0.5 * spacing),
+        y: fit_rate_axis(low, high),
         tick_count,
         dodge,
     })
@@ -175,7 +202,7 @@ fn draw<DB: DrawingBackend>(
         builder.caption(&opts.title, layout.title_font());
     }
     let (x0, x1) = axes.x;
-    let (y0, y1) = Y_AXIS_PCT;
+    let (y0, y1) = axes.y;
     builder.y_label_area_size(
         layout.y_label_area(&axis_ticks(y0, y1, Y_TICK_COUNT), !opts.y_label.is_empty()),
     );
@@ -273,7 +300,7 @@ fn draw<DB: DrawingBackend>(
 /// Where lines and interval bars are, in axis fractions.
 fn occupancy(series: &[RateSeries], axes: &Axes) -> Occupancy {
     let (x0, x1) = axes.x;
-    let (y0, y1) = Y_AXIS_PCT;
+    let (y0, y1) = axes.y;
     let mut occupancy = Occupancy::default();
     let count = series.len();
     for (i, s) in series.iter().enumerate() {
@@ -313,4 +340,37 @@ pub fn plot_rates(
     let png = plot_rates_png_bytes(series, opts)?;
     let svg = plot_rates_svg_string(series, opts)?;
     write_pair(png_path, &png, svg_path, &svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rate_axis_fits_the_intervals_with_a_margin() {
+        // Methods between 93 and 100 %: the axis spans a little more than that.
+        let (lo, hi) = fit_rate_axis(93.0, 100.0);
+        assert!(lo < 93.0 && lo > 90.0, "{lo}");
+        assert!(hi > 100.0 && hi <= 103.0, "{hi}");
+        // Wide intervals still get the whole 0–100 range and no more.
+        assert_eq!(fit_rate_axis(0.0, 100.0), (-3.0, 103.0));
+        // A flat 100 % opens downwards to the minimum span.
+        let (lo, hi) = fit_rate_axis(100.0, 100.0);
+        assert!(lo <= 95.0 && hi > 100.0, "{lo} {hi}");
+        // A flat 0 % opens upwards.
+        let (lo, hi) = fit_rate_axis(0.0, 0.0);
+        assert!(lo < 0.0 && hi >= 5.0, "{lo} {hi}");
+    }
+
+    #[test]
+    fn no_interval_is_ever_cut_off() {
+        for low in [0.0, 0.5, 12.0, 49.9, 93.0, 99.0, 100.0] {
+            for high in [low, low + 0.1, low + 3.0, 100.0] {
+                let high = f64::min(high, 100.0);
+                let (lo, hi) = fit_rate_axis(low, high);
+                assert!(lo < low && hi > high, "{low}..{high} -> {lo}..{hi}");
+                assert!(hi - lo >= Y_MIN_SPAN_PCT, "{low}..{high} -> {lo}..{hi}");
+            }
+        }
+    }
 }

@@ -5,7 +5,7 @@
 use cppo_plot::{
     plot_curves, plot_curves_png_bytes, plot_curves_svg_string, plot_rates, plot_rates_png_bytes,
     plot_rates_svg_string, savgol_filter, series_color, CurveOptions, PlotError, RateOptions,
-    RateSeries, Series,
+    RateSeries, Series, ZoomPanel,
 };
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
@@ -545,4 +545,68 @@ fn extreme_magnitudes_are_rejected_or_drawn() {
             "{lo} {hi}"
         );
     }
+}
+
+#[test]
+fn a_zoomed_panel_shows_the_early_episodes_beside_the_main_plot() {
+    let series = reward_series();
+    let opts = CurveOptions {
+        vertical_markers: vec![(300.0, "stage 2".into()), (700.0, "stage 3".into())],
+        zoom: Some(ZoomPanel {
+            x_max: 1000.0,
+            title: "episodes 1–1,000".into(),
+        }),
+        ..curve_options()
+    };
+    let png = plot_curves_png_bytes(&series, &opts).unwrap();
+    keep_example("curves_zoomed.png", &png);
+    let (w, h, rgb) = decode_png(&png);
+    assert_eq!((w, h), (1000, 600));
+    // Every series is drawn in the right-hand panel too.
+    let right: Vec<u8> = rgb
+        .chunks_exact(3 * w as usize)
+        .flat_map(|row| row[3 * 700..].to_vec())
+        .collect();
+    for i in 0..series.len() {
+        let c = series_color(i);
+        assert!(
+            count_color(&right, (c.0, c.1, c.2)) > 30,
+            "series {i} missing from the zoomed panel"
+        );
+    }
+    let svg = plot_curves_svg_string(&series, &opts).unwrap();
+    assert!(svg.contains("episodes 1–1,000"));
+    // The switch labels show in both panels.
+    assert_eq!(svg.matches("stage 2").count(), 2);
+    // A zoom ending before the data starts is refused, naming the field.
+    let bad = CurveOptions {
+        zoom: Some(ZoomPanel {
+            x_max: -5.0,
+            title: String::new(),
+        }),
+        ..curve_options()
+    };
+    let err = plot_curves_png_bytes(&series, &bad)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("zoom.x_max"), "{err}");
+}
+
+#[test]
+fn rate_axis_zooms_on_high_rates_and_keeps_every_interval() {
+    let x: Vec<f64> = (0..=6).map(f64::from).collect();
+    let high = vec![RateSeries {
+        name: "CPPO".into(),
+        x: x.clone(),
+        rate_pct: vec![100.0, 99.0, 98.0, 97.0, 96.0, 95.0, 95.5],
+        low_pct: vec![98.1, 96.4, 95.0, 93.6, 92.3, 91.0, 91.6],
+        high_pct: vec![100.0, 99.7, 99.2, 98.6, 98.0, 97.3, 97.7],
+    }];
+    let svg = plot_rates_svg_string(&high, &rate_options()).unwrap();
+    let png = plot_rates_png_bytes(&high, &rate_options()).unwrap();
+    keep_example("rates_high.png", &png);
+    // Tick labels are those of a 90–100 % axis, not 0, 20, ..., 100.
+    assert!(!svg.contains(">20<") && !svg.contains(">40<"), "{svg}");
+    let (lo, hi) = cppo_plot::fit_rate_axis(91.0, 100.0);
+    assert!(lo < 91.0 && hi > 100.0);
 }
