@@ -160,18 +160,14 @@ def _markdown(
         "",
     ]
     if execution.get("wall_s") is not None:
-        ov = execution.get("overhead", {})
+        busy = execution["sum_task_s"]
+        capacity = execution["wall_s"] * execution["max_cpus"] / execution["cpus_per_run"]
         lines += [
             f"Execution: {execution['runs']} runs, {execution['cpus_per_run']} CPU(s) each, "
-            f"{execution['wall_s']:.0f} s of wall time over {execution['calls']} call(s) "
-            f"on {execution['max_nodes']} node(s) with {execution['max_cpus']:g} CPUs; sum of "
-            f"run times {execution['sum_task_s']:.0f} s"
-            + (
-                f"; Ray's share of a task's time {100 * ov['mean']:.1f} % on average "
-                f"(max {100 * ov['max']:.1f} %)."
-                if ov
-                else "."
-            ),
+            f"{execution['wall_s']:.0f} s of wall time over {execution['calls']} call(s) on "
+            f"{execution['max_nodes']} node(s) with {execution['max_cpus']:g} CPUs; the runs "
+            f"took {busy:.0f} s in all, {100 * busy / capacity:.0f} % of the "
+            "run slots' wall time (the rest: Ray's start, the last runs' tail, reused runs).",
             "",
         ]
     for v in spec.variants:
@@ -247,7 +243,7 @@ def write_report(spec: StudySpec, results: list[dict[str, Any]], out: Path) -> d
         "max_cpus": max((c["cluster"].get("cpus", 0) for c in calls), default=0),
         "sum_task_s": sum(r["timing"]["task_s"] for r in results),
         "sum_train_s": sum(r["summary"]["train_seconds"] for r in results),
-        "overhead": _overhead(results),
+        "share_outside_train_and_eval": _overhead(results),
         "nodes_used": sorted({r["placement"]["node_id"] or "?" for r in results}),
     }
     data = {

@@ -28,7 +28,7 @@ import numpy as np
 from cppo.study.spec import StudySpec
 
 #: Points of each sample-efficiency curve.
-CURVE_POINTS = 40
+CURVE_POINTS = 100
 #: Thresholds τ of the performance profiles (success rate).
 PROFILE_TAUS = np.linspace(0.0, 1.0, 101)
 
