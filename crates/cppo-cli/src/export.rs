@@ -3,7 +3,7 @@
 //! `index.json` listing them (which `cppo conformance` skips).
 
 use crate::error::CliError;
-use cppo_env::batched::episode_seed;
+use cppo_env::seeding::episode_seed;
 use cppo_env::config::TaskConfig;
 use cppo_env::driver::{Driver, RandomDriver, RuleDriver};
 use cppo_env::env::TaskEnv;

@@ -23,29 +23,8 @@ use crate::outcome::Outcome;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// SplitMix64 finaliser: a bijective 64-bit mix.
-fn mix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// The seed of episode `episode` of env `env_index` in a run seeded with `run_seed`.
-pub fn episode_seed(run_seed: u64, env_index: u64, episode: u64) -> u64 {
-    mix64(mix64(mix64(run_seed) ^ env_index) ^ episode)
-}
-
-/// The seed of episode `episode` of a single environment first reset with `seed`: episode 0
-/// is `seed` itself (so any episode seed reported by an evaluation replays that episode), the
-/// following ones are drawn from the stream `seed` names.
-pub fn follow_on_seed(seed: u64, episode: u64) -> u64 {
-    if episode == 0 {
-        seed
-    } else {
-        episode_seed(seed, 0, episode)
-    }
-}
+// Episode seeds have their own home; re-exported under the paths callers have used.
+pub use crate::seeding::{episode_seed, follow_on_seed};
 
 /// Where an env slot's episode seeds come from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -475,13 +454,5 @@ mod tests {
             assert_eq!(a.rewards, b.rewards);
             assert_eq!(a.finished, b.finished);
         }
-    }
-
-    #[test]
-    fn episode_seeds_differ_across_envs_and_episodes() {
-        let s: std::collections::HashSet<u64> = (0..50)
-            .flat_map(|i| (0..50).map(move |k| episode_seed(1, i, k)))
-            .collect();
-        assert_eq!(s.len(), 2500);
     }
 }

@@ -17,5 +17,6 @@ pub mod observation;
 pub mod outcome;
 pub mod record;
 pub mod reward;
+pub mod seeding;
 pub mod spawn;
 pub mod throughput;

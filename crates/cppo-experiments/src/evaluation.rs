@@ -5,7 +5,8 @@
 
 use crate::error::ExperimentError;
 use crate::task_vec_env::TaskVecEnv;
-use cppo_env::batched::{episode_seed, EpisodeStats};
+use cppo_env::batched::EpisodeStats;
+use cppo_env::seeding::episode_seed;
 use cppo_env::config::TaskConfig;
 use cppo_env::driver::{Driver, RandomDriver, RuleDriver};
 use cppo_env::env::TaskEnv;
@@ -349,13 +350,10 @@ impl EvalReport {
     }
 }
 
-/// Quotes a CSV field that needs it.
+/// Quotes a CSV field that needs it (`cppo_io::csv_table::field`, the `csv` crate's rules,
+/// so a reader unquotes it).
 pub fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
+    cppo_io::csv_table::field(s)
 }
 
 /// The report of the episodes played at each vehicle count (`per_count[i]` at `vehicles[i]`,

@@ -49,6 +49,11 @@ where
 
 /// One field, quoted when it holds a comma, a quote or a line break.
 pub fn field(s: &str) -> String {
+    // Alone in a record, the csv crate writes an empty field as `""` (an empty line would
+    // read as no record); as one field among others it stays empty.
+    if s.is_empty() {
+        return String::new();
+    }
     record_line([s])
 }
 
@@ -137,6 +142,8 @@ mod tests {
     fn plain_fields_are_not_quoted() {
         assert_eq!(field("cppo"), "cppo");
         assert_eq!(field("a,b"), "\"a,b\"");
+        assert_eq!(field(""), "");
+        assert_eq!(field("say \"hi\""), "\"say \"\"hi\"\"\"");
         assert_eq!(record_line(["1", "", "x"]), "1,,x");
     }
 
