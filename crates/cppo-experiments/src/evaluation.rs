@@ -6,12 +6,12 @@
 use crate::error::ExperimentError;
 use crate::task_vec_env::TaskVecEnv;
 use cppo_env::batched::EpisodeStats;
-use cppo_env::seeding::episode_seed;
 use cppo_env::config::TaskConfig;
 use cppo_env::driver::{Driver, RandomDriver, RuleDriver};
 use cppo_env::env::TaskEnv;
 use cppo_env::evaluate::{evaluate, wilson_interval_pct, OutcomeSummary, EVAL_STREAM};
 use cppo_env::outcome::Outcome;
+use cppo_env::seeding::episode_seed;
 use cppo_ppo::Policy;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
