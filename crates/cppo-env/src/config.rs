@@ -9,6 +9,7 @@
 //! reward on the corrected simulator).
 
 use cppo_sim::quirks::Quirks;
+pub use cppo_sim::road::conflict_zone::YieldingRule;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -289,6 +290,13 @@ pub struct TrafficConfig {
     /// no infinity, writes it as `null`. Default 3.
     #[serde(deserialize_with = "seconds_or_never")]
     pub tow_crashed_after_s: f64,
+    /// How surrounding vehicles give way to each other at the box: `"highway_env"`
+    /// (highway-env's regulation: the lower-priority vehicle of a predicted conflict yields
+    /// for one regulation period; two surrounding vehicles crash in about 15 % of episodes
+    /// at N_sv = 6) or `"first_come_first_served"` (a vehicle enters only once every earlier
+    /// request on a conflicting lane has left the box: `cppo_sim::road::conflict_zone`).
+    /// Pairs with the ego follow highway-env's rule either way. Default `"highway_env"`.
+    pub yielding: YieldingRule,
 }
 
 impl Default for TrafficConfig {
@@ -301,6 +309,7 @@ impl Default for TrafficConfig {
             min_spacing_m: 15.0,
             delta_range: [3.5, 4.5],
             tow_crashed_after_s: DEFAULT_TOW_CRASHED_AFTER_S,
+            yielding: YieldingRule::HighwayEnv,
         }
     }
 }
@@ -923,5 +932,29 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(msg.contains("c.toml"), "{msg}");
+    }
+
+    #[test]
+    fn traffic_yielding_parses_round_trips_and_names_the_field() {
+        assert_eq!(
+            TaskConfig::default().traffic.yielding,
+            YieldingRule::HighwayEnv
+        );
+        for (name, rule) in YieldingRule::NAMES
+            .iter()
+            .zip([YieldingRule::HighwayEnv, YieldingRule::FirstComeFirstServed])
+        {
+            let text = format!("[traffic]\nyielding = \"{name}\"\n");
+            let c = TaskConfig::from_toml_str(&text, "c.toml").unwrap();
+            assert_eq!(c.traffic.yielding, rule);
+            let saved = c.to_toml_string();
+            assert!(saved.contains(&format!("yielding = \"{name}\"")), "{saved}");
+            assert_eq!(TaskConfig::from_toml_str(&saved, "task.toml").unwrap(), c);
+        }
+        let msg = TaskConfig::from_toml_str("[traffic]\nyielding = \"polite\"\n", "c.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("yielding") && !msg.contains('\n'), "{msg}");
+        assert!(msg.contains("first_come_first_served"), "{msg}");
     }
 }

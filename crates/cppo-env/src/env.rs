@@ -18,6 +18,7 @@ use crate::reward::{reward, RewardInputs, RewardTerms};
 use crate::spawn::{draw_scenario, Scenario};
 use cppo_sim::road::intersection::IntersectionGeometry;
 use cppo_sim::road::network::{LaneIndex, NodeId, RoadNetwork};
+use cppo_sim::road::regulation::RegulationParams;
 use cppo_sim::vehicle::controller::{plan_route_to, MetaAction};
 use cppo_sim::vehicle::kinematics::on_road;
 use cppo_sim::vehicle::{IdmParams, Vehicle, VehicleParams};
@@ -139,6 +140,10 @@ impl TaskEnv {
         let params = SimParams {
             simulation_frequency_hz: cfg.simulation.simulation_frequency_hz,
             policy_frequency_hz: cfg.simulation.policy_frequency_hz,
+            regulation: RegulationParams {
+                yielding: cfg.traffic.yielding,
+                ..RegulationParams::default()
+            },
             quirks: cfg.simulation.quirks,
             ..SimParams::default()
         };
@@ -313,6 +318,7 @@ impl TaskEnv {
         let w = &mut self.world;
         w.vehicles.clear();
         w.clock = Default::default();
+        w.clear_traffic_state();
         let net = &w.network;
         for (k, spawn) in self.scenario.vehicles.iter().enumerate() {
             let lane_index = net
@@ -560,6 +566,23 @@ impl TaskEnv {
             }
             !towed
         });
+    }
+
+    /// Surrounding vehicles of the current episode that crashed before the ego did (or while
+    /// it has not): crashes of surrounding vehicles into each other (or into such a wreck),
+    /// not into the ego, whose crash ends the episode in the frame it happens.
+    pub fn surrounding_crashes(&self) -> usize {
+        let ego_s = self
+            .crash_time_s
+            .get(EGO_ID as usize)
+            .copied()
+            .filter(|t| !t.is_nan())
+            .unwrap_or(f64::INFINITY);
+        self.crash_time_s
+            .iter()
+            .enumerate()
+            .filter(|&(id, &t)| id != EGO_ID as usize && t < ego_s)
+            .count()
     }
 
     /// Vehicles removed at the end of the last step (towed wrecks, then vehicles that left

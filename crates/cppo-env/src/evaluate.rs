@@ -136,15 +136,41 @@ pub fn evaluate<D: Driver>(
     episodes: usize,
     seed: u64,
 ) -> Result<Vec<EpisodeStats>, EnvError> {
+    let eps = evaluate_with_traffic_crashes(env, make_driver, n_sv, episodes, seed)?;
+    Ok(eps.into_iter().map(|(e, _)| e).collect())
+}
+
+/// [`evaluate`], each episode with the number of surrounding vehicles that crashed into
+/// each other ([`TaskEnv::surrounding_crashes`]): highway-env's regulation lets them, the
+/// `first_come_first_served` yielding rule should not.
+pub fn evaluate_with_traffic_crashes<D: Driver>(
+    env: &TaskEnv,
+    make_driver: impl Fn() -> D + Sync,
+    n_sv: Option<u32>,
+    episodes: usize,
+    seed: u64,
+) -> Result<Vec<(EpisodeStats, usize)>, EnvError> {
     let mut template = env.clone();
     template.set_vehicle_count(n_sv);
     (0..episodes)
         .into_par_iter()
         .map_init(
             || (template.clone(), make_driver()),
-            |(env, driver), k| run_episode(env, driver, episode_seed(seed, EVAL_STREAM, k as u64)),
+            |(env, driver), k| {
+                let stats = run_episode(env, driver, episode_seed(seed, EVAL_STREAM, k as u64))?;
+                Ok((stats, env.surrounding_crashes()))
+            },
         )
         .collect()
+}
+
+/// Share of `episodes` (%) in which surrounding vehicles crashed into each other.
+pub fn traffic_crash_percent(episodes: &[(EpisodeStats, usize)]) -> f64 {
+    if episodes.is_empty() {
+        return 0.0;
+    }
+    let crashed = episodes.iter().filter(|(_, n)| *n > 0).count();
+    100.0 * crashed as f64 / episodes.len() as f64
 }
 
 #[cfg(test)]
@@ -163,6 +189,30 @@ mod tests {
         let total: f64 = Outcome::ALL.iter().map(|&o| s.percent(o)).sum();
         assert!((total - 100.0).abs() < 1e-9);
         assert!(a.iter().all(|e| e.n_sv == 3));
+    }
+
+    /// The bug: with highway-env's regulation two surrounding vehicles crash into each
+    /// other in the box (about 15 % of episodes at N_sv = 6); first-come-first-served
+    /// reservation of the box prevents it, and changes nothing else when it is off.
+    #[test]
+    fn regression_two_surrounding_vehicles_crashing_in_the_box() {
+        use crate::config::YieldingRule;
+        let count = |yielding| {
+            let mut cfg = TaskConfig::default();
+            cfg.traffic.yielding = yielding;
+            let env = TaskEnv::new(cfg).unwrap();
+            let eps =
+                evaluate_with_traffic_crashes(&env, RuleDriver::default, Some(8), 60, 3).unwrap();
+            eps.iter().filter(|(_, n)| *n > 0).count()
+        };
+        let stock = count(YieldingRule::HighwayEnv);
+        assert!(stock > 0, "highway-env's regulation lets traffic crash");
+        assert_eq!(count(YieldingRule::FirstComeFirstServed), 0);
+        let env = TaskEnv::new(TaskConfig::default()).unwrap();
+        let plain = evaluate(&env, RuleDriver::default, Some(8), 60, 3).unwrap();
+        let with =
+            evaluate_with_traffic_crashes(&env, RuleDriver::default, Some(8), 60, 3).unwrap();
+        assert_eq!(plain, with.into_iter().map(|(e, _)| e).collect::<Vec<_>>());
     }
 
     #[test]

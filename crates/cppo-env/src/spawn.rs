@@ -16,8 +16,11 @@
 //! `arrival_offset` seconds after the ego would at its own: the vehicles actually meet the
 //! ego in the box rather than passing long before or after it.
 
-use crate::config::{CountRange, Exit, LaneChoice, TaskConfig};
+use crate::config::{CountRange, Exit, LaneChoice, TaskConfig, YieldingRule};
 use crate::observation::Goal;
+use cppo_sim::road::conflict_zone::min_spawn_distance_m;
+use cppo_sim::road::regulation::RegulationParams;
+use cppo_sim::vehicle::{IdmParams, VehicleParams};
 use rand::Rng;
 
 /// Length of every approach road (m); the stop line is at s = this.
@@ -170,6 +173,24 @@ fn free_spot(scn: &Scenario, arm: u8, lane: u8, s_m: f64, max_s: f64, spacing: f
     None
 }
 
+/// With the `first_come_first_served` yielding rule, how far before the box a surrounding
+/// vehicle at `speed_mps` must start (m) for the rule to be able to stop it (0 with
+/// highway-env's rule: the spawn is then unchanged). Only the limit of the placement
+/// changes, not the random draws.
+fn reservation_clearance_m(cfg: &TaskConfig, speed_mps: f64) -> f64 {
+    if cfg.traffic.yielding != YieldingRule::FirstComeFirstServed {
+        return 0.0;
+    }
+    let dt = 1.0 / f64::from(cfg.simulation.simulation_frequency_hz);
+    let period_s = RegulationParams::default().period_steps(dt) as f64 * dt;
+    min_spawn_distance_m(
+        speed_mps,
+        &IdmParams::INTERSECTION,
+        VehicleParams::HIGHWAY_ENV.length_m,
+        period_s,
+    )
+}
+
 /// Draw a whole scenario: the ego, then `n_sv` surrounding vehicles (or a count drawn from
 /// the config when `n_sv` is `None`).
 pub fn draw_scenario(rng: &mut impl Rng, cfg: &TaskConfig, n_sv: Option<u32>, out: &mut Scenario) {
@@ -208,7 +229,7 @@ pub fn draw_scenario(rng: &mut impl Rng, cfg: &TaskConfig, n_sv: Option<u32>, ou
             let limit = if arm == 0 {
                 (ego.s_m - t.min_spacing_m).max(0.0)
             } else {
-                max_s
+                max_s.min(APPROACH_LENGTH_M - reservation_clearance_m(cfg, speed_mps))
             };
             if let Some(s_m) = free_spot(out, arm, lane, wanted_s, limit, t.min_spacing_m) {
                 out.vehicles.push(VehicleSpawn {
