@@ -9,7 +9,7 @@ use crate::curriculum::{StageConfig, StageEndReason};
 use crate::error::ExperimentError;
 use crate::evaluation::{EvalReport, EvalRow};
 use crate::experiment_config::{ExperimentConfig, StageClip};
-use crate::figures::early_stages_zoom;
+use crate::figures::{early_stages_zoom, thousands};
 use crate::method::Method;
 use crate::paper::{format_hms, paper_rates, paper_train_seconds};
 use crate::reproduce::{time_to_success, MethodOutcome, ReproduceOutcome};
@@ -59,21 +59,8 @@ fn target_cell(success_pct: f64, target_pct: f64) -> String {
     }
 }
 
-/// 12345 as "12,345".
-fn thousands(n: u64) -> String {
-    let digits = n.to_string();
-    let mut out = String::new();
-    for (i, c) in digits.chars().enumerate() {
-        if i > 0 && (digits.len() - i) % 3 == 0 {
-            out.push(',');
-        }
-        out.push(c);
-    }
-    out
-}
-
 /// What the stage table's episode ranges mean when a stage ran past its episode budget: a
-/// switch waits for the end of the PPO update in progress. From the run's own stage ends;
+/// stage ends, and a switch happens, only at the end of a PPO update. From the run's own stage ends;
 /// `None` when no stage overran.
 fn stage_overrun_note(
     stages: &[StageConfig],
@@ -102,9 +89,9 @@ fn stage_overrun_note(
         return None;
     }
     Some(format!(
-        "A stage switch waits for the end of the PPO update in progress (an update collects {batch} \
-         environment steps, and every episode that ends in them counts), so a stage runs a little \
-         past its budget: {}.",
+        "A stage ends (and a stage switch happens) only at the end of the PPO update in which its \
+         budget runs out (an update collects {batch} environment steps, and every episode that \
+         ends in them counts), so stages run past their budgets: {}.",
         overruns.join("; ")
     ))
 }
