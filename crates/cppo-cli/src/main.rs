@@ -80,6 +80,13 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // The main thread is one of the global pool's threads (RAYON_NUM_THREADS, default one per
+    // core): a parallel step runs part of its work here instead of handing all of it to a
+    // worker and sleeping until it is done. With one thread that hand-off made training
+    // about 1.7 times slower.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .use_current_thread()
+        .build_global();
     let result = match cli.command {
         Command::Simulate(args) => commands::simulate::run(args),
         Command::Train(args) => commands::train::run(args),

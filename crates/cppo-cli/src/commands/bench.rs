@@ -92,11 +92,27 @@ impl Row {
     }
 }
 
-fn pool(threads: usize) -> Result<rayon::ThreadPool, CliError> {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| CliError::runtime(format!("rayon pool of {threads} threads: {e}")))
+/// Runs `f` on a fresh thread that is itself one of a pool of `threads` threads (rayon's
+/// `use_current_thread`), as the `cppo` program's main thread is of the global pool: a
+/// parallel step then runs part of its work on the calling thread instead of handing all of
+/// it to a worker and sleeping until it is done (with one thread that hand-off cost about
+/// 40 % of training time).
+fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> Result<T, CliError> {
+    std::thread::scope(|scope| {
+        scope
+            .spawn(|| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .use_current_thread()
+                    .build()
+                    .map_err(|e| {
+                        CliError::runtime(format!("rayon pool of {threads} threads: {e}"))
+                    })?;
+                Ok(pool.install(f))
+            })
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+    })
 }
 
 /// CPPO training (built-in config) for `updates` updates inside a pool of `threads`:
@@ -108,8 +124,7 @@ fn train_rate(dir: &Path, threads: usize, updates: u64) -> Result<(f64, u64, f64
         progress: false,
         stop_after_updates: Some(updates),
     };
-    let summary = pool(threads)?
-        .install(|| train(&cfg, &out, &opts, &mut NoObserver))
+    let summary = in_pool(threads, || train(&cfg, &out, &opts, &mut NoObserver))?
         .map_err(|e| CliError::runtime(e.to_string()))?;
     let _ = std::fs::remove_dir_all(&out);
     let seconds = summary.train_seconds;
@@ -185,9 +200,10 @@ fn measure(args: &Args, dir: &Path) -> Result<Vec<Row>, CliError> {
     }
 
     for threads in [1usize, 2] {
-        let rate = pool(threads)?
-            .install(|| batched_decisions_per_s(&cfg, args.envs, 4, args.decisions))
-            .map_err(|e| CliError::runtime(e.to_string()))?;
+        let rate = in_pool(threads, || {
+            batched_decisions_per_s(&cfg, args.envs, 4, args.decisions)
+        })?
+        .map_err(|e| CliError::runtime(e.to_string()))?;
         rows.push(
             Row::new("task-batched", Some(4), threads, rate)
                 .with("envs", json!(args.envs))
