@@ -3,13 +3,13 @@
 //! `index.json` listing them (which `cppo conformance` skips).
 
 use crate::error::CliError;
-use cppo_env::seeding::episode_seed;
 use cppo_env::config::TaskConfig;
 use cppo_env::driver::{Driver, RandomDriver, RuleDriver};
 use cppo_env::env::TaskEnv;
 use cppo_env::evaluate::EVAL_STREAM;
 use cppo_env::export::{export_episode, TaskEpisodeExport};
 use cppo_env::outcome::Outcome;
+use cppo_env::seeding::episode_seed;
 use cppo_experiments::evaluation::{load_policy, DriverSpec, EvalReport, PolicyDriver};
 use std::path::Path;
 

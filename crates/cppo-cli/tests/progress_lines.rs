@@ -37,7 +37,10 @@ fn progress_reaches_a_piped_stderr_as_plain_lines() {
         assert!(!l.contains('\r') && !l.contains('\x1b'), "{l:?}");
     }
     let last = lines.last().unwrap();
-    assert!(last.contains("ETA 0s"), "the last line is not the end: {last}");
+    assert!(
+        last.contains("ETA 0s"),
+        "the last line is not the end: {last}"
+    );
 
     // --quiet still means nothing on stderr.
     let quiet_run = dir.join("quiet");
