@@ -6,7 +6,6 @@
 
 mod commands;
 mod counts;
-mod demo;
 mod episode_render;
 mod error;
 mod export;

@@ -27,6 +27,8 @@ pub mod method;
 pub mod paper;
 pub mod report;
 pub mod reproduce;
+pub mod reproduce_config;
+pub mod reproduce_outcome;
 pub mod results;
 pub mod run_dir;
 pub mod run_logs;

@@ -12,7 +12,7 @@ use crate::experiment_config::{ExperimentConfig, StageClip};
 use crate::figures::{early_stages_zoom, thousands};
 use crate::method::Method;
 use crate::paper::{format_hms, paper_rates, paper_train_seconds};
-use crate::reproduce::{time_to_success, MethodOutcome, ReproduceOutcome};
+use crate::reproduce_outcome::{time_to_success, MethodOutcome, ReproduceOutcome};
 use crate::run_dir::StageSummary;
 use cppo_env::config::CountRange;
 use std::fmt::Write as _;

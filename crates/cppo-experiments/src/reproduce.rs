@@ -32,14 +32,15 @@ use crate::figures::{
     curves_csv, read_csv_column, reward_series, write_reward_curves, write_success_rates,
 };
 use crate::method::Method;
+pub use crate::reproduce_config::{EvalSettings, PlotSettings, ReproduceConfig};
+pub use crate::reproduce_outcome::{time_to_success, MethodOutcome, ReproduceOutcome, SeedRun};
 use crate::results::{pool_reports, MethodResult, ResultRow, Results};
 use crate::training_run::{
     has_resumable_checkpoint, read_summary, resume, train, NoObserver, RunOptions, RunSummary,
     EPISODES_CSV, EXPERIMENT_FILE, SUMMARY_FILE,
 };
-use cppo_env::config::{TaskConfig, MAX_SURROUNDING_VEHICLES};
-use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use cppo_env::config::TaskConfig;
+use std::path::Path;
 use std::time::Instant;
 
 /// Subdirectory of a run (and of `rule/`) with the evaluation on highway-env's dynamics.
@@ -65,214 +66,6 @@ pub fn on_highway_env_dynamics(task: &TaskConfig) -> TaskConfig {
     t.traffic.tow_crashed_after_s = he.traffic.tow_crashed_after_s;
     t.ego.max_accel_mps2 = he.ego.max_accel_mps2;
     t
-}
-
-/// Final evaluation settings.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct EvalSettings {
-    /// Episodes per vehicle count. Default 200 (the paper's).
-    pub episodes: usize,
-    /// Vehicle counts. Default 0..=6 (the paper's Fig. 4).
-    pub vehicles: Vec<u32>,
-    /// Evaluation seed (disjoint from training seeds). Default 0.
-    pub seed: u64,
-}
-
-impl Default for EvalSettings {
-    fn default() -> Self {
-        EvalSettings {
-            episodes: 200,
-            vehicles: (0..=6).collect(),
-            seed: 0,
-        }
-    }
-}
-
-/// Reward-curve smoothing.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PlotSettings {
-    /// Savitzky–Golay window (episodes, odd). Default 2001 (4 % of the default 50,000 episodes).
-    pub savgol_window: usize,
-    /// Savitzky–Golay polynomial order (< window). Default 3.
-    pub savgol_order: usize,
-}
-
-impl Default for PlotSettings {
-    fn default() -> Self {
-        PlotSettings {
-            savgol_window: 2001,
-            savgol_order: 3,
-        }
-    }
-}
-
-/// Settings of a reproduction (`reproduce.toml`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ReproduceConfig {
-    /// Seeds per method (K). Default 1.
-    pub seeds: usize,
-    /// Seed k of every method trains with `first_seed + k`. Default 0.
-    pub first_seed: u64,
-    /// Final evaluation.
-    pub eval: EvalSettings,
-    /// Figures.
-    pub plot: PlotSettings,
-    /// Validation success rates (%) for the time-to-success table. Default [70, 80, 90].
-    pub time_to_success_pct: Vec<f64>,
-}
-
-impl Default for ReproduceConfig {
-    fn default() -> Self {
-        ReproduceConfig {
-            seeds: 1,
-            first_seed: 0,
-            eval: EvalSettings::default(),
-            plot: PlotSettings::default(),
-            time_to_success_pct: vec![70.0, 80.0, 90.0],
-        }
-    }
-}
-
-impl ReproduceConfig {
-    /// The CI setting: 10 evaluation episodes per count and a short smoothing window.
-    pub fn quick() -> ReproduceConfig {
-        ReproduceConfig {
-            eval: EvalSettings {
-                episodes: 10,
-                ..EvalSettings::default()
-            },
-            plot: PlotSettings {
-                savgol_window: 11,
-                savgol_order: 2,
-            },
-            ..ReproduceConfig::default()
-        }
-    }
-
-    /// Reads and validates a settings file; errors name the file and the field.
-    pub fn from_toml_file(path: &Path) -> Result<ReproduceConfig, ExperimentError> {
-        let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ExperimentError::config(&origin, format!("cannot read: {e}")))?;
-        let cfg: ReproduceConfig = cppo_io::toml_error::parse(&text)
-            .map_err(|e| ExperimentError::config(&origin, e.to_string()))?;
-        cfg.validate()
-            .map_err(|m| ExperimentError::config(&origin, m))?;
-        Ok(cfg)
-    }
-
-    /// Checks every field; the message names the first bad one.
-    pub fn validate(&self) -> Result<(), String> {
-        if self.seeds == 0 {
-            return Err("field `seeds`: expected at least 1, got 0".into());
-        }
-        if self.eval.episodes == 0 {
-            return Err("field `eval.episodes`: expected at least 1, got 0".into());
-        }
-        if self.eval.vehicles.is_empty() {
-            return Err("field `eval.vehicles`: expected a non-empty list".into());
-        }
-        if let Some(n) = self
-            .eval
-            .vehicles
-            .iter()
-            .find(|&&n| n > MAX_SURROUNDING_VEHICLES)
-        {
-            return Err(format!(
-                "field `eval.vehicles`: expected counts <= {MAX_SURROUNDING_VEHICLES}, got {n}"
-            ));
-        }
-        let p = &self.plot;
-        if p.savgol_window < 3 || p.savgol_window.is_multiple_of(2) {
-            return Err(format!(
-                "field `plot.savgol_window`: expected an odd number >= 3, got {}",
-                p.savgol_window
-            ));
-        }
-        if p.savgol_order >= p.savgol_window {
-            return Err(format!(
-                "field `plot.savgol_order`: expected less than the window {}, got {}",
-                p.savgol_window, p.savgol_order
-            ));
-        }
-        if let Some(t) = self
-            .time_to_success_pct
-            .iter()
-            .find(|t| !(t.is_finite() && **t > 0.0 && **t <= 100.0))
-        {
-            return Err(format!(
-                "field `time_to_success_pct`: expected rates in (0, 100], got {t}"
-            ));
-        }
-        Ok(())
-    }
-}
-
-/// One seed of one method.
-#[derive(Debug, Clone)]
-pub struct SeedRun {
-    /// Training seed.
-    pub seed: u64,
-    /// Run directory.
-    pub dir: PathBuf,
-    /// The run's summary.
-    pub summary: RunSummary,
-    /// Evaluation of its final policy on the trained task.
-    pub eval: EvalReport,
-    /// The same policy and seeds on highway-env's dynamics ([`on_highway_env_dynamics`]).
-    pub eval_highway_env: EvalReport,
-    /// Whether the run was already finished in the output directory and was reused.
-    pub reused: bool,
-}
-
-/// All seeds of one method.
-#[derive(Debug, Clone)]
-pub struct MethodOutcome {
-    /// The method.
-    pub method: Method,
-    /// Its configuration (seed of the first run).
-    pub config: ExperimentConfig,
-    /// One entry per seed.
-    pub runs: Vec<SeedRun>,
-    /// The seeds' evaluations on the trained task pooled.
-    pub pooled: Vec<EvalRow>,
-    /// The seeds' evaluations on highway-env's dynamics pooled.
-    pub pooled_highway_env: Vec<EvalRow>,
-}
-
-impl MethodOutcome {
-    /// Mean training seconds over seeds.
-    pub fn mean_train_seconds(&self) -> f64 {
-        self.runs
-            .iter()
-            .map(|r| r.summary.train_seconds)
-            .sum::<f64>()
-            / self.runs.len().max(1) as f64
-    }
-}
-
-/// What a reproduction produced.
-#[derive(Debug, Clone)]
-pub struct ReproduceOutcome {
-    /// Output directory.
-    pub out: PathBuf,
-    /// Settings.
-    pub config: ReproduceConfig,
-    /// Whether the methods ran with their quick budgets.
-    pub quick: bool,
-    /// The three methods.
-    pub methods: Vec<MethodOutcome>,
-    /// The rule-based driver's evaluation (on the first method's task).
-    pub rule: EvalReport,
-    /// The rule-based driver on that task with highway-env's dynamics.
-    pub rule_highway_env: EvalReport,
-    /// The contents of `results.json`.
-    pub results: Results,
-    /// Wall-clock seconds of the whole reproduction so far.
-    pub wall_seconds: f64,
 }
 
 /// Writes the demo (GIF and panels) for the final CPPO policy: called with the output
@@ -593,22 +386,6 @@ fn pooled_tables(
         rule.to_markdown()
     ));
     (csv, md)
-}
-
-/// First training time (s) and episode at which the validation success rate reached
-/// `threshold_pct`, from a run's `validation.csv`.
-pub fn time_to_success(
-    run_dir: &Path,
-    threshold_pct: f64,
-) -> Result<Option<(f64, u64)>, ExperimentError> {
-    let path = run_dir.join(crate::training_run::VALIDATION_CSV);
-    let success = read_csv_column(&path, "success")?;
-    let wall = read_csv_column(&path, "wall_train_s")?;
-    let episodes = read_csv_column(&path, "episodes_total")?;
-    Ok(success
-        .iter()
-        .position(|&s| s >= threshold_pct - 1e-9)
-        .map(|i| (wall[i], episodes[i] as u64)))
 }
 
 #[cfg(test)]

@@ -16,7 +16,8 @@
 //! never panics: it returns a [`CheckpointError`] naming the file and the problem.
 
 use crate::adam::Adam;
-use crate::config::{ConfigError, PpoConfig};
+use crate::config::PpoConfig;
+pub use crate::error::CheckpointError;
 use crate::network::{layer_sizes, MlpActorCritic, ParamGroup, PolicyValueNet, TensorSpec};
 use crate::trainer::{Counters, Trainer};
 use crate::vec_env::{EnvDescription, VecEnv};
@@ -24,7 +25,7 @@ use rand_pcg::Pcg64;
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// File name of the weights.
 pub const MODEL_FILE: &str = "model.safetensors";
@@ -43,77 +44,6 @@ pub const MAX_CHECKPOINT_DIM: usize = 1 << 20;
 /// Largest counter (updates, steps, episodes, Adam steps) a checkpoint may hold: 2^53,
 /// far beyond any run, so that continuing never overflows.
 pub const MAX_CHECKPOINT_COUNTER: u64 = 1 << 53;
-
-/// A checkpoint could not be written, read, or does not fit.
-#[derive(Debug, thiserror::Error)]
-pub enum CheckpointError {
-    /// File-system error.
-    #[error("checkpoint file `{path}`: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// The file cannot be parsed, is truncated, or does not match its recorded digest.
-    #[error("checkpoint file `{path}` is corrupt: {reason}")]
-    Corrupt {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong.
-        reason: String,
-    },
-    /// A tensor the network needs is absent.
-    #[error("checkpoint file `{path}`: missing tensor `{name}`")]
-    MissingTensor {
-        /// The file.
-        path: PathBuf,
-        /// Tensor name.
-        name: String,
-    },
-    /// A tensor has another shape than the network's.
-    #[error(
-        "checkpoint file `{path}`: tensor `{name}` has shape {found:?}, expected {expected:?}"
-    )]
-    WrongShape {
-        /// The file.
-        path: PathBuf,
-        /// Tensor name.
-        name: String,
-        /// Shape the network needs.
-        expected: Vec<usize>,
-        /// Shape in the file.
-        found: Vec<usize>,
-    },
-    /// A tensor is not f32, or the file holds a tensor the network does not have.
-    #[error("checkpoint file `{path}`: tensor `{name}`: {reason}")]
-    BadTensor {
-        /// The file.
-        path: PathBuf,
-        /// Tensor name.
-        name: String,
-        /// What is wrong.
-        reason: String,
-    },
-    /// The stored configuration is invalid.
-    #[error("checkpoint file `{path}`: {source}")]
-    Config {
-        /// The file.
-        path: PathBuf,
-        /// The configuration error.
-        #[source]
-        source: ConfigError,
-    },
-    /// The checkpoint does not fit the environment it is used with.
-    #[error("checkpoint file `{path}` does not fit the environment: {reason}")]
-    Incompatible {
-        /// The file.
-        path: PathBuf,
-        /// The mismatch (observation length, action count, ...).
-        reason: String,
-    },
-}
 
 /// Length and FNV-1a 64 digest of a checkpoint file.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -64,6 +64,7 @@ fn call_policy(act: &Py<PyAny>, obs: &[f32], rows: usize, actions: &mut [u32]) -
 /// its own for a policy or driver (a callable runs on the calling thread).
 #[pyfunction]
 #[pyo3(signature = (policy, vehicles, episodes, seed, config = None, label = None, threads = None))]
+#[allow(clippy::too_many_arguments)] // the Python signature, keyword arguments included
 pub fn evaluate(
     py: Python<'_>,
     policy: &Bound<'_, PyAny>,

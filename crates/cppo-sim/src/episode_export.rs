@@ -1,6 +1,6 @@
 //! Writing episodes in the recorded-episode format (`highway-env-golden-episode/1`, see
 //! `tests/golden/README.md` and [`crate::episode`]): the inverse of the replay's
-//! [`crate::conformance::initial_world`], from a [`World`] and its frames to an
+//! [`crate::episode::initial_world`], from a [`World`] and its frames to an
 //! [`EpisodeFile`] that `cppo conformance` replays and highway-env can re-create.
 //!
 //! [`EpisodeRecorder`] takes the world right after a reset, then for every policy step the

@@ -45,7 +45,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let opts = ReproduceOptions {
         progress: !args.quiet,
         log: !args.quiet,
-        demo: Some(&crate::demo::write_demo),
+        demo: Some(&crate::commands::demo::write_demo),
     };
     let methods = built_in_methods(args.quick);
     let outcome = reproduce(&args.out, &cfg, &methods, args.quick, &opts).map_err(cli_error)?;

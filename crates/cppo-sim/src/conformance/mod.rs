@@ -24,10 +24,11 @@ pub mod replay;
 
 pub use compare::{compare, ConformanceReport, Divergence, Tolerances};
 pub use replay::{
-    available_action_indices, initial_world, replay, replay_with, ReplayResult, ReplayedFrame,
-    ReplayedInfo, ReplayedStep, VehicleSnapshot,
+    available_action_indices, replay, replay_with, ReplayResult, ReplayedFrame, ReplayedInfo,
+    ReplayedStep, VehicleSnapshot,
 };
 
+pub use crate::episode::initial_world;
 use crate::episode::{load_episode, EpisodeError};
 use std::path::Path;
 

@@ -61,7 +61,7 @@
 //! After the first episodes `step` does not allocate: removed vehicles' route buffers are
 //! reused by later spawns and routes are looked up in a cache.
 
-use crate::conformance::initial_world;
+use crate::episode::initial_world;
 use crate::episode::{meta_action_names, EpisodeConfig, EpisodeFile, RewardComponents};
 use crate::math::lmap;
 use crate::observation::{

@@ -16,9 +16,11 @@
 mod schema;
 mod validate;
 mod vehicle;
+mod world;
 
 pub use schema::*;
 pub use vehicle::vehicle_from_state;
+pub use world::initial_world;
 
 use crate::road::intersection::IntersectionGeometry;
 use crate::road::network::{LaneIndex, RoadNetwork, RouteEntry};
