@@ -213,8 +213,12 @@ def test_two_node_cluster_runs_the_tiny_study_on_both_nodes(tmp_path, monkeypatc
         for cmd in (head, worker):
             started = subprocess.run(cmd, capture_output=True, text=True, check=False)
             assert started.returncode == 0, started.stdout + started.stderr
+        # The driver in a process of its own, as a user runs it: Ray reads the token once per
+        # process, and this one may have started a tokenless local Ray in an earlier test.
         out = tmp_path / "tiny"
-        data = run_study(TINY, out, address=f"127.0.0.1:{port}", quick=True)
+        address = ["--address", f"127.0.0.1:{port}", "--quick"]
+        subprocess.run(_study_cmd(TINY, out, *address), check=True, env=dict(os.environ))
+        data = json.loads((out / "study.json").read_text())
         assert data["execution"]["max_nodes"] == 2
         assert len(data["execution"]["nodes_used"]) == 2
         assert len(data["runs"]) == 4
