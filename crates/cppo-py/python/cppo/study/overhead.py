@@ -109,14 +109,19 @@ def main(argv: list[str] | None = None) -> int:
             t0 = time.perf_counter()
             run(spec, work / f"study-{cpus}cpu", num_cpus=cpus, report=False)
             wall = time.perf_counter() - t0
+            calls = (work / f"study-{cpus}cpu" / "executions.jsonl").read_text().splitlines()
+            start = json.loads(calls[-1])["cluster"]["ray_start_s"]
             row = {
                 "scenario": "cppo.study on a local Ray",
                 "runs": len(runs),
                 "cpus": cpus,
                 "wall_s": round(wall, 2),
+                "ray_start_s": round(start, 2),
             }
             if cpus == 1:
-                row["overhead_per_run"] = round(wall / sequential - 1.0, 4)
+                # Ray's start-up is paid once per study; the rest is per run.
+                row["overhead_per_run"] = round((wall - start) / sequential - 1.0, 4)
+                row["overhead_with_start"] = round(wall / sequential - 1.0, 4)
             row["speedup"] = round(sequential / wall, 3)
             print(json.dumps(row), flush=True)
     finally:
