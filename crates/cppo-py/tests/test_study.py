@@ -42,6 +42,24 @@ validation = { every_updates = 4, episodes = 6, vehicles = [0, 4] }
 """
 
 
+# Runs of a few seconds each, so that two of them overlap and must use both one-CPU nodes.
+TWO_NODE = """
+[study]
+name = "two-node"
+methods = ["ppo_eps0.25"]
+seeds = [0, 1, 2, 3]
+[evaluation]
+vehicles = [0, 4]
+episodes = 10
+[[variants]]
+name = "short"
+total_episodes = 1200
+[variants.overrides]
+ppo = { num_envs = 8, rollout_steps = 32, minibatch_size = 128, epochs = 2 }
+validation = { every_updates = 8, episodes = 6, vehicles = [0, 4] }
+"""
+
+
 def _study_cmd(study: Path, out: Path, *extra: str) -> list[str]:
     return [sys.executable, "-m", "cppo.study", "run", str(study), "--out", str(out), *extra]
 
@@ -194,7 +212,7 @@ def test_killed_worker_is_retried_and_results_equal_an_uninterrupted_study(tmp_p
 # --- two nodes on the loopback ----------------------------------------------------------------
 
 
-def test_two_node_cluster_runs_the_tiny_study_on_both_nodes(tmp_path, monkeypatch):
+def test_two_node_cluster_runs_a_study_on_both_nodes(tmp_path, monkeypatch):
     ray_cli = str(Path(sys.executable).parent / "ray")
     token = tmp_path / "auth_token"
     token.write_text(secrets.token_hex(32))
@@ -215,9 +233,11 @@ def test_two_node_cluster_runs_the_tiny_study_on_both_nodes(tmp_path, monkeypatc
             assert started.returncode == 0, started.stdout + started.stderr
         # The driver in a process of its own, as a user runs it: Ray reads the token once per
         # process, and this one may have started a tokenless local Ray in an earlier test.
-        out = tmp_path / "tiny"
-        address = ["--address", f"127.0.0.1:{port}", "--quick"]
-        subprocess.run(_study_cmd(TINY, out, *address), check=True, env=dict(os.environ))
+        study = tmp_path / "two_node.toml"
+        study.write_text(TWO_NODE)
+        out = tmp_path / "two-node"
+        address = ["--address", f"127.0.0.1:{port}"]
+        subprocess.run(_study_cmd(study, out, *address), check=True, env=dict(os.environ))
         data = json.loads((out / "study.json").read_text())
         assert data["execution"]["max_nodes"] == 2
         assert len(data["execution"]["nodes_used"]) == 2
