@@ -25,6 +25,7 @@
 
 pub mod activation;
 pub mod adam;
+pub mod awake_workers;
 pub mod cartpole;
 pub mod checkpoint;
 pub mod config;

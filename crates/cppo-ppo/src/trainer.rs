@@ -4,6 +4,7 @@
 //! every update).
 
 use crate::adam::Adam;
+use crate::awake_workers::with_workers_awake;
 use crate::config::{ConfigError, PpoConfig};
 use crate::error::PpoError;
 use crate::metrics::EpisodeRecord;
@@ -254,34 +255,41 @@ impl<N: PolicyValueNet> Trainer<N> {
             global_step: step_before,
             stage: self.counters.stage,
         };
-        let episodes = self.collector.collect(
-            &mut self.net,
-            &mut self.rng,
-            env,
-            &mut self.rollout,
-            &mut self.next_obs,
-            &self.config,
-            at,
-        )?;
-        let rollout_s = start.elapsed().as_secs_f64();
-        let explained_variance = explained_variance(&self.rollout.values, &self.rollout.returns);
+        // The rollout and the minibatch steps alternate short parallel and serial phases; the
+        // pool's other threads stay awake between them (see `awake_workers`).
+        let (episodes, rollout_s, explained_variance, learn, update_s) =
+            with_workers_awake(|| -> Result<_, PpoError> {
+                let episodes = self.collector.collect(
+                    &mut self.net,
+                    &mut self.rng,
+                    env,
+                    &mut self.rollout,
+                    &mut self.next_obs,
+                    &self.config,
+                    at,
+                )?;
+                let rollout_s = start.elapsed().as_secs_f64();
+                let explained_variance =
+                    explained_variance(&self.rollout.values, &self.rollout.returns);
 
-        let learn_start = Instant::now();
-        let optimizers = Optimizers {
-            actor: &mut self.actor_adam,
-            critic: &mut self.critic_adam,
-        };
-        let learn = self.minibatch.learn(
-            &mut self.net,
-            optimizers,
-            &mut self.rng,
-            &self.rollout,
-            &self.config,
-            sizes,
-            update,
-            step_before,
-        )?;
-        let update_s = learn_start.elapsed().as_secs_f64();
+                let learn_start = Instant::now();
+                let optimizers = Optimizers {
+                    actor: &mut self.actor_adam,
+                    critic: &mut self.critic_adam,
+                };
+                let learn = self.minibatch.learn(
+                    &mut self.net,
+                    optimizers,
+                    &mut self.rng,
+                    &self.rollout,
+                    &self.config,
+                    sizes,
+                    update,
+                    step_before,
+                )?;
+                let update_s = learn_start.elapsed().as_secs_f64();
+                Ok((episodes, rollout_s, explained_variance, learn, update_s))
+            })?;
 
         let batch = self.config.batch_size() as u64;
         self.counters.updates = update;
