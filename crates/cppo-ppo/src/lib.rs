@@ -41,6 +41,7 @@ pub mod policy;
 pub mod ppo_loss;
 pub mod rollout;
 mod rollout_collection;
+mod skinny_matmul;
 pub mod trainer;
 mod update;
 mod update_metrics;

@@ -5,6 +5,10 @@
 //! as `gemm` at minibatch 64 and faster at 512, see docs/PPO.md) or `gemm` (cargo feature
 //! `gemm`). Both run on the calling thread only (no `threading` / `rayon` features), so the
 //! trainer alone decides parallelism and results do not depend on any thread pool.
+//! Products with a dimension of at most [`SKINNY`] (the output layers and their gradients)
+//! bypass the backend for the loops of `skinny_matmul.rs`.
+
+use crate::skinny_matmul::{self, SKINNY};
 
 /// A strided read-only view: element (i, j) is `data[i * row_stride + j * col_stride]`.
 #[derive(Clone, Copy, Debug)]
@@ -70,7 +74,14 @@ pub(crate) fn matmul(
     }
     a.check(m, k, "a");
     b.check(k, n, "b");
-    backend::matmul(m, n, k, a, b, &mut c[..m * n], accumulate);
+    let c = &mut c[..m * n];
+    if n <= SKINNY && a.col_stride == 1 && b.row_stride == 1 {
+        skinny_matmul::dot_products(m, n, k, a, b, c, accumulate);
+    } else if m <= SKINNY && b.col_stride == 1 {
+        skinny_matmul::row_updates(m, n, k, a, b, c, accumulate);
+    } else {
+        backend::matmul(m, n, k, a, b, c, accumulate);
+    }
 }
 
 #[cfg(feature = "gemm")]
