@@ -7,7 +7,12 @@
 //!   greedy policy on 100 episodes every 5,120 steps; reports the first step at which the mean
 //!   return reached 475 and the final evaluation after the last whole update within 100,000 steps (99,840).
 //!
-//! `cargo bench -p cppo-ppo --bench ppo_bench [-- timing|cartpole]` (both by default); add
+//! * `awake`: the cost of waking the rayon pool for short parallel phases separated by serial
+//!   work, as in an update: 2,000 rounds of (one `rayon::join` of two halves, then serial work)
+//!   on a 2-thread pool, with and without [`cppo_ppo::awake_workers::with_workers_awake`], and
+//!   the same rounds on one thread.
+//!
+//! `cargo bench -p cppo-ppo --bench ppo_bench [-- timing|cartpole|awake]` (all by default); add
 //! `--features gemm` to time the other matrix-product backend.
 
 use cppo_ppo::ppo_loss::{log_softmax, policy_loss_and_grad, value_loss_and_grad};
@@ -250,5 +255,64 @@ fn main() {
     }
     if want("cartpole") {
         cartpole();
+    }
+    if want("awake") {
+        awake();
+    }
+}
+
+/// A fixed amount of floating-point work (a dependent chain, so it cannot be optimised away).
+fn spin_work(iterations: usize) -> f64 {
+    let mut x = 1.0f64;
+    for i in 0..iterations {
+        x = (x * 1.000_000_1 + i as f64 * 1e-9).sqrt() + 0.5;
+    }
+    x
+}
+
+/// µs per round of `join(half, half)` then `serial` iterations of serial work.
+fn rounds_us(parallel: usize, serial: usize, awake: bool) -> f64 {
+    const ROUNDS: usize = 2000;
+    let round = || {
+        let mut sum = 0.0;
+        for _ in 0..ROUNDS {
+            let (a, b) = rayon::join(|| spin_work(parallel / 2), || spin_work(parallel / 2));
+            sum += a + b + spin_work(serial);
+        }
+        sum
+    };
+    let start = Instant::now();
+    let sum = if awake {
+        cppo_ppo::awake_workers::with_workers_awake(round)
+    } else {
+        round()
+    };
+    assert!(sum.is_finite());
+    start.elapsed().as_secs_f64() / ROUNDS as f64 * 1e6
+}
+
+fn awake() {
+    println!("awake: µs per round of a parallel phase then serial work (2,000 rounds)");
+    let serial_only = |iterations: usize| {
+        let start = Instant::now();
+        for _ in 0..200 {
+            assert!(spin_work(iterations).is_finite());
+        }
+        start.elapsed().as_secs_f64() / 200.0 * 1e6
+    };
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a rayon pool");
+        for (parallel, serial) in [(20_000, 0), (20_000, 5_000), (100_000, 10_000)] {
+            let (work_us, serial_us) = (serial_only(parallel), serial_only(serial));
+            let asleep = pool.install(|| rounds_us(parallel, serial, false));
+            let kept = pool.install(|| rounds_us(parallel, serial, true));
+            println!(
+                "  {threads} thread(s), parallel {work_us:7.1} µs + serial {serial_us:6.1} µs: \
+                 {asleep:7.1} µs as rayon schedules it, {kept:7.1} µs with the workers kept awake"
+            );
+        }
     }
 }
