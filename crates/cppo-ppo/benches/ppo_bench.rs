@@ -7,12 +7,15 @@
 //!   greedy policy on 100 episodes every 5,120 steps; reports the first step at which the mean
 //!   return reached 475 and the final evaluation after the last whole update within 100,000 steps (99,840).
 //!
+//! * `update`: whole PPO updates (`Trainer::collect_and_update`, the paper's networks, 32 envs ×
+//!   128 steps, minibatch 1,024, 20 epochs) on an environment that does no work, on pools of
+//!   1 and 2 threads: the update's own cost and scaling, without the simulator's.
 //! * `awake`: the cost of waking the rayon pool for short parallel phases separated by serial
 //!   work, as in an update: 2,000 rounds of (one `rayon::join` of two halves, then serial work)
 //!   on a 2-thread pool, with and without [`cppo_ppo::awake_workers::with_workers_awake`], and
 //!   the same rounds on one thread.
 //!
-//! `cargo bench -p cppo-ppo --bench ppo_bench [-- timing|cartpole|awake]` (all by default); add
+//! `cargo bench -p cppo-ppo --bench ppo_bench [-- timing|cartpole|update|awake]` (all by default); add
 //! `--features gemm` to time the other matrix-product backend.
 
 use cppo_ppo::ppo_loss::{log_softmax, policy_loss_and_grad, value_loss_and_grad};
@@ -256,8 +259,112 @@ fn main() {
     if want("cartpole") {
         cartpole();
     }
+    if want("update") {
+        update();
+    }
     if want("awake") {
         awake();
+    }
+}
+
+/// 32 copies of an environment with the task's observation and action sizes that does no work:
+/// fixed pseudo-random observations, episodes of 40 steps.
+struct NoopEnv {
+    t: usize,
+}
+
+impl VecEnv for NoopEnv {
+    fn description(&self) -> cppo_ppo::EnvDescription {
+        cppo_ppo::EnvDescription {
+            name: "noop".into(),
+            obs_shape: vec![69],
+            action_names: (0..NUM_ACTIONS).map(|a| a.to_string()).collect(),
+            episode_info: vec![],
+            outcome: None,
+            extra: serde_json::Value::Null,
+        }
+    }
+    fn num_envs(&self) -> usize {
+        32
+    }
+    fn obs_dim(&self) -> usize {
+        69
+    }
+    fn num_actions(&self) -> usize {
+        NUM_ACTIONS
+    }
+    fn episode_info_dim(&self) -> usize {
+        0
+    }
+    fn reset(&mut self, _seed: u64, obs: &mut [f32]) -> Result<(), cppo_ppo::EnvError> {
+        for (i, o) in obs.iter_mut().enumerate() {
+            *o = ((i * 7919) % 1000) as f32 / 1000.0;
+        }
+        Ok(())
+    }
+    fn step(
+        &mut self,
+        actions: &[u32],
+        out: &mut cppo_ppo::StepBuffers,
+    ) -> Result<(), cppo_ppo::EnvError> {
+        out.clear_episodes();
+        self.t += 1;
+        for (i, &a) in actions.iter().enumerate() {
+            let end = (self.t + i) % 40 == 0;
+            out.rewards[i] = a as f32 * 0.1;
+            out.terminated[i] = end;
+            out.truncated[i] = false;
+            for j in 0..69 {
+                out.obs[i * 69 + j] = ((self.t + i * 31 + j * 7) % 97) as f32 / 97.0;
+            }
+            if end {
+                let stats = cppo_ppo::EpisodeStats {
+                    env_index: i,
+                    episode_return: 1.0,
+                    length: 40,
+                };
+                out.push_episode(stats, &[]);
+            }
+        }
+        Ok(())
+    }
+}
+
+fn update() {
+    const UPDATES: usize = 30;
+    println!(
+        "update: ms per PPO update (32 envs × 128 steps, minibatch 1,024, 20 epochs, no-op env)"
+    );
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a rayon pool");
+        let (rollout_s, update_s) = pool.install(|| {
+            let cfg = PpoConfig {
+                num_envs: 32,
+                rollout_steps: 128,
+                minibatch_size: 1024,
+                ..PpoConfig::default()
+            };
+            let mut env = NoopEnv { t: 0 };
+            let mut trainer = Trainer::new(cfg, 69, NUM_ACTIONS).expect("a valid config");
+            let (mut r, mut u) = (0.0, 0.0);
+            for _ in 0..UPDATES {
+                let m = trainer
+                    .collect_and_update(&mut env, 0.2)
+                    .expect("finite numbers")
+                    .metrics;
+                r += m.wall_rollout_s;
+                u += m.wall_update_s;
+            }
+            (r, u)
+        });
+        println!(
+            "  {threads} thread(s): update {:.1} ms, rollout (inference only) {:.2} ms",
+            update_s / UPDATES as f64 * 1e3,
+            rollout_s / UPDATES as f64 * 1e3
+        );
     }
 }
 
