@@ -15,27 +15,10 @@ pub const MAX_CURVE_POINTS: usize = 2_000;
 
 /// Reads one numeric column of a CSV file with a header row.
 pub fn read_csv_column(path: &Path, column: &str) -> Result<Vec<f64>, ExperimentError> {
-    let text = std::fs::read_to_string(path).map_err(ExperimentError::io(path))?;
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or_default();
-    let k = header.split(',').position(|h| h == column).ok_or_else(|| {
-        ExperimentError::config(path.display().to_string(), format!("no column `{column}`"))
-    })?;
-    lines
-        .enumerate()
-        .filter(|(_, l)| !l.is_empty())
-        .map(|(i, l)| {
-            l.split(',')
-                .nth(k)
-                .and_then(|v| v.parse::<f64>().ok())
-                .ok_or_else(|| {
-                    ExperimentError::config(
-                        path.display().to_string(),
-                        format!("row {}: column `{column}` is not a number", i + 1),
-                    )
-                })
-        })
-        .collect()
+    // A missing or unreadable file stays an I/O error (Python maps it to FileNotFoundError).
+    std::fs::metadata(path).map_err(ExperimentError::io(path))?;
+    cppo_io::csv_table::read_column(path, column)
+        .map_err(|e| ExperimentError::config(e.path, e.message))
 }
 
 /// One method's smoothed reward curve: each seed's episode rewards smoothed with a
@@ -222,6 +205,24 @@ pub fn curves_csv(series: &[Series]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn csv_columns_are_read_and_bad_files_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("u.csv");
+        std::fs::write(&path, "update,success\n1,0.5\n\n2,1\n").unwrap();
+        assert_eq!(read_csv_column(&path, "success").unwrap(), vec![0.5, 1.0]);
+        let missing = read_csv_column(&path, "wall").unwrap_err().to_string();
+        assert!(
+            missing.contains("u.csv") && missing.contains("no column `wall`"),
+            "{missing}"
+        );
+        std::fs::write(&path, "update,success\n1,x\n").unwrap();
+        let bad = read_csv_column(&path, "success").unwrap_err().to_string();
+        assert!(bad.contains("row 1") && bad.contains("success"), "{bad}");
+        let gone = read_csv_column(&dir.path().join("none.csv"), "success").unwrap_err();
+        assert!(matches!(gone, ExperimentError::Io { .. }), "{gone}");
+    }
 
     #[test]
     fn one_seed_has_no_band_and_several_have_min_max() {
