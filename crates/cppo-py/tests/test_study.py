@@ -140,6 +140,31 @@ def test_cli_reports_a_bad_study_without_a_traceback(tmp_path):
     assert "Traceback" not in out.stderr
 
 
+def test_intervals_do_not_depend_on_numpys_global_generator():
+    """Regression: rliable 1.2 draws bootstrap indices with the global ``np.random.choice``,
+    so seeded intervals changed with whatever had used numpy's global generator before."""
+    import numpy as np
+
+    from cppo.study import statistics
+
+    spec = load_study(TINY)
+    scores = {
+        m: np.random.RandomState(k).uniform(0.5, 1.0, size=(5, 3))
+        for k, m in enumerate(("cppo", "ppo_eps0.25"))
+    }
+    seen = []
+    for global_seed in (1, 2, 3):
+        np.random.seed(global_seed)
+        seen.append(statistics.aggregates(scores, spec, salt=0))
+    assert seen[0] == seen[1] == seen[2]
+    # The caller's global generator is left where it was.
+    np.random.seed(5)
+    expected = np.random.rand()
+    np.random.seed(5)
+    statistics.aggregates(scores, spec, salt=0)
+    assert np.random.rand() == expected
+
+
 # --- a tiny study on a local Ray --------------------------------------------------------------
 
 

@@ -46,17 +46,27 @@ def score_matrix(results: list[dict[str, Any]], vehicles: tuple[int, ...]) -> np
 def _interval(scores: dict[str, np.ndarray], fn, spec: StudySpec, salt: int):
     from rliable import library as rly
 
-    rng = np.random.RandomState(spec.statistics.seed + salt)
-    with warnings.catch_warnings():
-        # rliable hands its RandomState to arch, which announces a future change of API.
-        warnings.simplefilter("ignore", FutureWarning)
-        return rly.get_interval_estimates(
-            scores,
-            fn,
-            reps=spec.statistics.reps,
-            confidence_interval_size=spec.statistics.confidence,
-            random_state=rng,
-        )
+    seed = spec.statistics.seed + salt
+    rng = np.random.RandomState(seed)
+    # rliable 1.2's bootstraps draw their resampling indices with the *global*
+    # `np.random.choice`, not the RandomState they are given, so the global generator is
+    # seeded too (and restored afterwards): without it the intervals of one study changed
+    # from one process to the next, and a rerun's report differed from the first.
+    saved = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        with warnings.catch_warnings():
+            # rliable hands its RandomState to arch, which announces a future change of API.
+            warnings.simplefilter("ignore", FutureWarning)
+            return rly.get_interval_estimates(
+                scores,
+                fn,
+                reps=spec.statistics.reps,
+                confidence_interval_size=spec.statistics.confidence,
+                random_state=rng,
+            )
+    finally:
+        np.random.set_state(saved)
 
 
 def _estimate(point: np.ndarray, ci: np.ndarray, k: int) -> dict[str, Any]:
