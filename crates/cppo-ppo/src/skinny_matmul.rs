@@ -22,6 +22,51 @@ pub(crate) const SKINNY: usize = 8;
 /// Lanes of a dot product's partial sums and of a row update's column blocks.
 const LANES: usize = 8;
 
+/// Evaluates `$body` with `N` = `$n` (1 ..= SKINNY) and `R`, the rows done at once, as
+/// constants: R · N partial sums keep several independent additions in flight (the one table
+/// of this choice, for both builds of the kernels).
+macro_rules! with_rows_and_columns {
+    ($n:expr, |$r:ident, $c:ident| $body:expr) => {
+        match $n {
+            1 => with_rows_and_columns!(@ $r = 8, $c = 1, $body),
+            2 => with_rows_and_columns!(@ $r = 4, $c = 2, $body),
+            3 => with_rows_and_columns!(@ $r = 2, $c = 3, $body),
+            4 => with_rows_and_columns!(@ $r = 2, $c = 4, $body),
+            5 => with_rows_and_columns!(@ $r = 1, $c = 5, $body),
+            6 => with_rows_and_columns!(@ $r = 1, $c = 6, $body),
+            7 => with_rows_and_columns!(@ $r = 1, $c = 7, $body),
+            8 => with_rows_and_columns!(@ $r = 1, $c = 8, $body),
+            n => unreachable!("dot_products: n = {n} > SKINNY"),
+        }
+    };
+    (@ $r:ident = $rv:literal, $c:ident = $cv:literal, $body:expr) => {{
+        const $r: usize = $rv;
+        const $c: usize = $cv;
+        $body
+    }};
+}
+
+/// Evaluates `$body` with `M` = `$m` (1 ..= SKINNY) as a constant.
+macro_rules! with_rows {
+    ($m:expr, |$r:ident| $body:expr) => {
+        match $m {
+            1 => with_rows!(@ $r = 1, $body),
+            2 => with_rows!(@ $r = 2, $body),
+            3 => with_rows!(@ $r = 3, $body),
+            4 => with_rows!(@ $r = 4, $body),
+            5 => with_rows!(@ $r = 5, $body),
+            6 => with_rows!(@ $r = 6, $body),
+            7 => with_rows!(@ $r = 7, $body),
+            8 => with_rows!(@ $r = 8, $body),
+            m => unreachable!("row_updates: m = {m} > SKINNY"),
+        }
+    };
+    (@ $r:ident = $rv:literal, $body:expr) => {{
+        const $r: usize = $rv;
+        $body
+    }};
+}
+
 /// `c[i][j] = (accumulate ? c[i][j] : 0) + Σ_p a[i][p] · b[p][j]` for `n ≤ SKINNY`, where the
 /// rows of `a` and the columns of `b` are contiguous (`a.col_stride == 1`, `b.row_stride ==
 /// 1`): each element is one dot product.
@@ -86,17 +131,7 @@ fn dot_products_generic(
         b,
         accumulate,
     };
-    match n {
-        1 => run.rows::<8, 1>(m, c),
-        2 => run.rows::<4, 2>(m, c),
-        3 => run.rows::<2, 3>(m, c),
-        4 => run.rows::<2, 4>(m, c),
-        5 => run.rows::<1, 5>(m, c),
-        6 => run.rows::<1, 6>(m, c),
-        7 => run.rows::<1, 7>(m, c),
-        8 => run.rows::<1, 8>(m, c),
-        _ => unreachable!("dot_products: n = {n} > SKINNY"),
-    }
+    with_rows_and_columns!(n, |R, N| run.rows::<R, N>(m, c))
 }
 
 /// The operands of [`dot_products`].
@@ -193,17 +228,7 @@ fn row_updates_generic(
         b,
         accumulate,
     };
-    match m {
-        1 => run.blocks::<1>(0, c),
-        2 => run.blocks::<2>(0, c),
-        3 => run.blocks::<3>(0, c),
-        4 => run.blocks::<4>(0, c),
-        5 => run.blocks::<5>(0, c),
-        6 => run.blocks::<6>(0, c),
-        7 => run.blocks::<7>(0, c),
-        8 => run.blocks::<8>(0, c),
-        _ => unreachable!("row_updates: m = {m} > SKINNY"),
-    }
+    with_rows!(m, |M| run.blocks::<M>(0, c))
 }
 
 /// The operands of [`row_updates`].
@@ -373,17 +398,7 @@ unsafe fn dot_products_avx2(
         b,
         accumulate,
     };
-    match n {
-        1 => run.rows_avx2::<8, 1>(m, c),
-        2 => run.rows_avx2::<4, 2>(m, c),
-        3 => run.rows_avx2::<2, 3>(m, c),
-        4 => run.rows_avx2::<2, 4>(m, c),
-        5 => run.rows_avx2::<1, 5>(m, c),
-        6 => run.rows_avx2::<1, 6>(m, c),
-        7 => run.rows_avx2::<1, 7>(m, c),
-        8 => run.rows_avx2::<1, 8>(m, c),
-        _ => unreachable!("dot_products: n = {n} > SKINNY"),
-    }
+    with_rows_and_columns!(n, |R, N| run.rows_avx2::<R, N>(m, c))
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -404,17 +419,7 @@ unsafe fn row_updates_avx2(
         b,
         accumulate,
     };
-    match m {
-        1 => run.blocks_avx2::<1>(0, c),
-        2 => run.blocks_avx2::<2>(0, c),
-        3 => run.blocks_avx2::<3>(0, c),
-        4 => run.blocks_avx2::<4>(0, c),
-        5 => run.blocks_avx2::<5>(0, c),
-        6 => run.blocks_avx2::<6>(0, c),
-        7 => run.blocks_avx2::<7>(0, c),
-        8 => run.blocks_avx2::<8>(0, c),
-        _ => unreachable!("row_updates: m = {m} > SKINNY"),
-    }
+    with_rows!(m, |M| run.blocks_avx2::<M>(0, c))
 }
 
 #[cfg(test)]
