@@ -230,51 +230,9 @@ impl BatchedEnv {
     }
 
     fn step_on(&mut self, actions: &[u32], parallel: bool) -> Result<(), EnvError> {
-        if actions.len() != self.slots.len() {
-            return Err(EnvError::BadBuffer {
-                got: actions.len(),
-                expected: self.slots.len(),
-            });
-        }
-        if let Some(&bad) = actions
-            .iter()
-            .find(|&&a| a as usize >= crate::env::NUM_ACTIONS)
-        {
-            return Err(EnvError::BadAction(bad));
-        }
+        check_actions(actions, self.slots.len())?;
         let dim = self.obs_dim;
         let run_seed = self.run_seed;
-        let step_slot = |(
-            i,
-            (((((((slot, obs), final_obs), reward), term), trunc), finished), step_info),
-            action,
-        ): SlotStep<'_>|
-         -> Result<(), EnvError> {
-            let info: StepInfo = slot.env.step(action, obs)?;
-            *step_info = Some(info);
-            slot.actions.push(action as u8);
-            slot.episode_return += info.reward;
-            *reward = info.reward as f32;
-            *term = info.terminated;
-            *trunc = info.truncated;
-            *finished = None;
-            if let Some(outcome) = info.outcome {
-                final_obs.copy_from_slice(obs);
-                *finished = Some(EpisodeStats {
-                    env_index: i,
-                    seed: slot.env.seed(),
-                    episode_return: slot.episode_return,
-                    length: slot.env.steps(),
-                    outcome,
-                    n_car: info.n_car,
-                    n_sv: slot.n_sv,
-                    time_s: info.time_s,
-                });
-                slot.episode += 1;
-                start_episode(slot, run_seed, i, obs);
-            }
-            Ok(())
-        };
         if parallel {
             self.slots
                 .par_iter_mut()
@@ -287,21 +245,70 @@ impl BatchedEnv {
                 .zip(self.infos.par_iter_mut())
                 .enumerate()
                 .map(|(i, x)| (i, x, actions[i]))
-                .try_for_each(step_slot)
+                .try_for_each(|s| step_slot(run_seed, s))
         } else {
-            self.slots
-                .iter_mut()
-                .zip(self.obs.chunks_mut(dim))
-                .zip(self.final_obs.chunks_mut(dim))
-                .zip(self.rewards.iter_mut())
-                .zip(self.terminated.iter_mut())
-                .zip(self.truncated.iter_mut())
-                .zip(self.finished.iter_mut())
-                .zip(self.infos.iter_mut())
-                .enumerate()
-                .map(|(i, x)| (i, x, actions[i]))
-                .try_for_each(step_slot)
+            self.whole_group().step_checked(actions)
         }
+    }
+
+    /// Every env as one group (no allocation, unlike [`BatchedEnv::groups_mut`]).
+    fn whole_group(&mut self) -> BatchGroup<'_> {
+        BatchGroup {
+            first_env: 0,
+            run_seed: self.run_seed,
+            obs_dim: self.obs_dim,
+            slots: &mut self.slots,
+            obs: &mut self.obs,
+            final_obs: &mut self.final_obs,
+            rewards: &mut self.rewards,
+            terminated: &mut self.terminated,
+            truncated: &mut self.truncated,
+            finished: &mut self.finished,
+            infos: &mut self.infos,
+        }
+    }
+
+    /// The envs as disjoint groups of `group_envs` consecutive slots (the last may be
+    /// shorter), each with its rows of the buffers, to be stepped on different threads; stepping
+    /// every group gives what [`BatchedEnv::step`] gives.
+    pub fn groups_mut(&mut self, group_envs: usize) -> Vec<BatchGroup<'_>> {
+        let size = group_envs.max(1);
+        let dim = self.obs_dim;
+        let run_seed = self.run_seed;
+        self.slots
+            .chunks_mut(size)
+            .zip(self.obs.chunks_mut(size * dim))
+            .zip(self.final_obs.chunks_mut(size * dim))
+            .zip(self.rewards.chunks_mut(size))
+            .zip(self.terminated.chunks_mut(size))
+            .zip(self.truncated.chunks_mut(size))
+            .zip(self.finished.chunks_mut(size))
+            .zip(self.infos.chunks_mut(size))
+            .enumerate()
+            .map(
+                |(
+                    g,
+                    (
+                        ((((((slots, obs), final_obs), rewards), terminated), truncated), finished),
+                        infos,
+                    ),
+                )| {
+                    BatchGroup {
+                        first_env: g * size,
+                        run_seed,
+                        obs_dim: dim,
+                        slots,
+                        obs,
+                        final_obs,
+                        rewards,
+                        terminated,
+                        truncated,
+                        finished,
+                        infos,
+                    }
+                },
+            )
+            .collect()
     }
 
     /// The finished episodes of the last step, in env order.
@@ -369,6 +376,111 @@ impl BatchedEnv {
     }
 }
 
+/// Consecutive slots `first_env ..` of a [`BatchedEnv`] with their rows of its buffers (the
+/// same fields, for these envs only); see [`BatchedEnv::groups_mut`].
+pub struct BatchGroup<'a> {
+    first_env: usize,
+    run_seed: u64,
+    obs_dim: usize,
+    slots: &'a mut [Slot],
+    pub obs: &'a mut [f32],
+    pub final_obs: &'a mut [f32],
+    pub rewards: &'a mut [f32],
+    pub terminated: &'a mut [bool],
+    pub truncated: &'a mut [bool],
+    /// `Some(stats)` for an env whose episode ended this step (`env_index` in the whole batch).
+    pub finished: &'a mut [Option<EpisodeStats>],
+    pub infos: &'a mut [Option<StepInfo>],
+}
+
+impl BatchGroup<'_> {
+    /// Index of the group's first env in the batch.
+    pub fn first_env(&self) -> usize {
+        self.first_env
+    }
+
+    /// Envs in the group.
+    pub fn num_envs(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Observation length.
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+
+    /// Step every env of the group with its action, on the calling thread.
+    pub fn step(&mut self, actions: &[u32]) -> Result<(), EnvError> {
+        check_actions(actions, self.slots.len())?;
+        self.step_checked(actions)
+    }
+
+    fn step_checked(&mut self, actions: &[u32]) -> Result<(), EnvError> {
+        let dim = self.obs_dim;
+        let (first, run_seed) = (self.first_env, self.run_seed);
+        self.slots
+            .iter_mut()
+            .zip(self.obs.chunks_mut(dim))
+            .zip(self.final_obs.chunks_mut(dim))
+            .zip(self.rewards.iter_mut())
+            .zip(self.terminated.iter_mut())
+            .zip(self.truncated.iter_mut())
+            .zip(self.finished.iter_mut())
+            .zip(self.infos.iter_mut())
+            .enumerate()
+            .map(|(j, x)| (first + j, x, actions[j]))
+            .try_for_each(|s| step_slot(run_seed, s))
+    }
+}
+
+/// Errors unless there is one action in 0..5 per env.
+fn check_actions(actions: &[u32], num_envs: usize) -> Result<(), EnvError> {
+    if actions.len() != num_envs {
+        return Err(EnvError::BadBuffer {
+            got: actions.len(),
+            expected: num_envs,
+        });
+    }
+    if let Some(&bad) = actions
+        .iter()
+        .find(|&&a| a as usize >= crate::env::NUM_ACTIONS)
+    {
+        return Err(EnvError::BadAction(bad));
+    }
+    Ok(())
+}
+
+/// Steps env `i` (its slot and rows) with its action; auto-resets a finished episode.
+fn step_slot(
+    run_seed: u64,
+    (i, (((((((slot, obs), final_obs), reward), term), trunc), finished), step_info), action): SlotStep<'_>,
+) -> Result<(), EnvError> {
+    let info: StepInfo = slot.env.step(action, obs)?;
+    *step_info = Some(info);
+    slot.actions.push(action as u8);
+    slot.episode_return += info.reward;
+    *reward = info.reward as f32;
+    *term = info.terminated;
+    *trunc = info.truncated;
+    *finished = None;
+    if let Some(outcome) = info.outcome {
+        final_obs.copy_from_slice(obs);
+        *finished = Some(EpisodeStats {
+            env_index: i,
+            seed: slot.env.seed(),
+            episode_return: slot.episode_return,
+            length: slot.env.steps(),
+            outcome,
+            n_car: info.n_car,
+            n_sv: slot.n_sv,
+            time_s: info.time_s,
+        });
+        slot.episode += 1;
+        start_episode(slot, run_seed, i, obs);
+    }
+    Ok(())
+}
+
 fn start_episode(slot: &mut Slot, run_seed: u64, i: usize, obs: &mut [f32]) {
     let seed = match slot.stream {
         SeedStream::Run => episode_seed(run_seed, i as u64, slot.episode),
@@ -433,6 +545,56 @@ mod tests {
             );
             assert_eq!(a.infos, b.infos);
         }
+    }
+
+    #[test]
+    fn stepping_the_groups_equals_stepping_the_batch() {
+        // 5 envs in groups of 2, 2 and 1; each group steps on its own, in reverse order.
+        let mut a = BatchedEnv::new(&TaskConfig::default(), 5).unwrap();
+        let mut b = BatchedEnv::new(&TaskConfig::default(), 5).unwrap();
+        a.reset(11);
+        b.reset(11);
+        let mut finished = 0;
+        for t in 0..120 {
+            let acts: Vec<u32> = (0..5).map(|i| ((2 * t + i) % 5) as u32).collect();
+            a.step(&acts).unwrap();
+            let mut groups = b.groups_mut(2);
+            assert_eq!(
+                groups
+                    .iter()
+                    .map(|g| (g.first_env(), g.num_envs()))
+                    .collect::<Vec<_>>(),
+                [(0, 2), (2, 2), (4, 1)]
+            );
+            for g in groups.iter_mut().rev() {
+                let first = g.first_env();
+                g.step(&acts[first..first + g.num_envs()]).unwrap();
+            }
+            assert_eq!(
+                (&a.obs, &a.final_obs, &a.rewards, &a.finished),
+                (&b.obs, &b.final_obs, &b.rewards, &b.finished)
+            );
+            assert_eq!((&a.terminated, &a.truncated), (&b.terminated, &b.truncated));
+            assert_eq!(a.infos, b.infos);
+            finished += a.finished_episodes().count();
+        }
+        assert!(finished > 0, "auto-reset inside a group is exercised");
+        assert_eq!(a.save_state(), b.save_state());
+    }
+
+    #[test]
+    fn a_group_rejects_a_wrong_action_count_or_action() {
+        let mut b = BatchedEnv::new(&TaskConfig::default(), 3).unwrap();
+        b.reset(1);
+        let mut groups = b.groups_mut(2);
+        assert!(matches!(
+            groups[0].step(&[1]),
+            Err(EnvError::BadBuffer {
+                got: 1,
+                expected: 2
+            })
+        ));
+        assert!(matches!(groups[1].step(&[7]), Err(EnvError::BadAction(7))));
     }
 
     #[test]

@@ -7,13 +7,16 @@
 //!   saved policy says exactly which task and observation layout it was trained on.
 //! * `save_state` / `restore_state`: the batch's [`BatchState`] as JSON (the current episode
 //!   and actions of every slot; an episode is a pure function of its seed and actions).
+//! * `groups`: the batch's [`BatchGroup`]s, so the trainer runs each group's rollout on one
+//!   thread.
 
-use cppo_env::batched::{BatchState, BatchedEnv};
+use cppo_env::batched::{BatchGroup, BatchState, BatchedEnv, EpisodeStats as BatchEpisodeStats};
 use cppo_env::config::{ConfigError, TaskConfig};
 use cppo_env::env::{ACTION_NAMES, NUM_ACTIONS};
 use cppo_env::outcome::Outcome;
 use cppo_ppo::{
-    EnvDescription, EnvError, EpisodeStats as PpoEpisodeStats, OutcomeField, StepBuffers, VecEnv,
+    EnvDescription, EnvError, EnvGroup, EpisodeStats as PpoEpisodeStats, OutcomeField, StepBuffers,
+    VecEnv,
 };
 
 /// Task name stored in checkpoints.
@@ -107,14 +110,97 @@ impl VecEnv for TaskVecEnv {
             .step(actions)
             .map_err(|e| EnvError::new(e.to_string()))?;
         let b = &self.batch;
-        out.obs.copy_from_slice(&b.obs);
-        out.rewards.copy_from_slice(&b.rewards);
-        out.terminated.copy_from_slice(&b.terminated);
-        out.truncated.copy_from_slice(&b.truncated);
-        for (i, finished) in b.finished.iter().enumerate() {
+        let rows = StepRows {
+            obs_dim: b.obs_dim(),
+            obs: &b.obs,
+            final_obs: &b.final_obs,
+            rewards: &b.rewards,
+            terminated: &b.terminated,
+            truncated: &b.truncated,
+            finished: &b.finished,
+        };
+        rows.write_into(out);
+        Ok(())
+    }
+
+    fn groups(&mut self, group_envs: usize) -> Option<Vec<Box<dyn EnvGroup + Send + '_>>> {
+        let groups = self
+            .batch
+            .groups_mut(group_envs)
+            .into_iter()
+            .map(|group| Box::new(TaskEnvGroup { group }) as Box<dyn EnvGroup + Send + '_>)
+            .collect();
+        Some(groups)
+    }
+
+    fn save_state(&self) -> Option<Vec<u8>> {
+        serde_json::to_vec(&self.batch.save_state()).ok()
+    }
+
+    fn restore_state(&mut self, state: &[u8]) -> Result<(), EnvError> {
+        let state: BatchState = serde_json::from_slice(state)
+            .map_err(|e| EnvError::new(format!("saved environment state is not valid: {e}")))?;
+        self.batch.restore_state(&state).map_err(EnvError::new)
+    }
+}
+
+/// A group of the batch's copies, stepped on its own ([`VecEnv::groups`]).
+struct TaskEnvGroup<'a> {
+    group: BatchGroup<'a>,
+}
+
+impl EnvGroup for TaskEnvGroup<'_> {
+    fn first_env(&self) -> usize {
+        self.group.first_env()
+    }
+
+    fn num_envs(&self) -> usize {
+        self.group.num_envs()
+    }
+
+    fn step(&mut self, actions: &[u32], out: &mut StepBuffers) -> Result<(), EnvError> {
+        out.clear_episodes();
+        self.group
+            .step(actions)
+            .map_err(|e| EnvError::new(e.to_string()))?;
+        let g = &self.group;
+        let rows = StepRows {
+            obs_dim: g.obs_dim(),
+            obs: g.obs,
+            final_obs: g.final_obs,
+            rewards: g.rewards,
+            terminated: g.terminated,
+            truncated: g.truncated,
+            finished: g.finished,
+        };
+        rows.write_into(out);
+        Ok(())
+    }
+}
+
+/// The rows of the batch's buffers a step wrote (all copies, or one group's).
+struct StepRows<'a> {
+    obs_dim: usize,
+    obs: &'a [f32],
+    final_obs: &'a [f32],
+    rewards: &'a [f32],
+    terminated: &'a [bool],
+    truncated: &'a [bool],
+    finished: &'a [Option<BatchEpisodeStats>],
+}
+
+impl StepRows<'_> {
+    /// Copies the rows into the trainer's buffers, with the finished episodes' info.
+    fn write_into(&self, out: &mut StepBuffers) {
+        let d = self.obs_dim;
+        out.obs.copy_from_slice(self.obs);
+        out.rewards.copy_from_slice(self.rewards);
+        out.terminated.copy_from_slice(self.terminated);
+        out.truncated.copy_from_slice(self.truncated);
+        for (j, finished) in self.finished.iter().enumerate() {
             if let Some(e) = finished {
-                let d = b.obs_dim();
-                out.final_obs[i * d..(i + 1) * d].copy_from_slice(&b.final_obs[i * d..(i + 1) * d]);
+                out.final_obs[j * d..(j + 1) * d]
+                    .copy_from_slice(&self.final_obs[j * d..(j + 1) * d]);
                 out.push_episode(
                     PpoEpisodeStats {
                         env_index: e.env_index,
@@ -130,17 +216,6 @@ impl VecEnv for TaskVecEnv {
                 );
             }
         }
-        Ok(())
-    }
-
-    fn save_state(&self) -> Option<Vec<u8>> {
-        serde_json::to_vec(&self.batch.save_state()).ok()
-    }
-
-    fn restore_state(&mut self, state: &[u8]) -> Result<(), EnvError> {
-        let state: BatchState = serde_json::from_slice(state)
-            .map_err(|e| EnvError::new(format!("saved environment state is not valid: {e}")))?;
-        self.batch.restore_state(&state).map_err(EnvError::new)
     }
 }
 
@@ -182,5 +257,51 @@ mod tests {
             }
         }
         assert!(finished > 3);
+    }
+
+    #[test]
+    fn groups_report_what_the_whole_batch_reports() {
+        let mut whole = TaskVecEnv::new(&TaskConfig::default(), 5).unwrap();
+        let mut split = TaskVecEnv::new(&TaskConfig::default(), 5).unwrap();
+        let d = whole.obs_dim();
+        let mut obs = vec![0.0; 5 * d];
+        whole.reset(8, &mut obs).unwrap();
+        split.reset(8, &mut obs).unwrap();
+        let mut out = StepBuffers::new(5, d, 4);
+        let mut group_out = [StepBuffers::new(3, d, 4), StepBuffers::new(2, d, 4)];
+        let mut finished = 0;
+        for t in 0..150 {
+            let actions: Vec<u32> = (0..5).map(|i| ((t + 2 * i) % 5) as u32).collect();
+            whole.step(&actions, &mut out).unwrap();
+            let mut groups = split.groups(3).unwrap();
+            assert_eq!(groups.len(), 2);
+            for (g, o) in groups.iter_mut().zip(&mut group_out) {
+                let first = g.first_env();
+                g.step(&actions[first..first + g.num_envs()], o).unwrap();
+            }
+            let [a, b] = &group_out;
+            assert_eq!(out.obs, [&a.obs[..], &b.obs[..]].concat());
+            assert_eq!(out.rewards, [&a.rewards[..], &b.rewards[..]].concat());
+            assert_eq!(
+                out.terminated,
+                [&a.terminated[..], &b.terminated[..]].concat()
+            );
+            assert_eq!(out.truncated, [&a.truncated[..], &b.truncated[..]].concat());
+            let grouped: Vec<_> = a.episodes().iter().chain(b.episodes()).copied().collect();
+            assert_eq!(out.episodes(), grouped);
+            for (k, e) in out.episodes().iter().enumerate() {
+                let (o, j) = if e.env_index < 3 {
+                    (a, e.env_index)
+                } else {
+                    (b, e.env_index - 3)
+                };
+                let rows = |buf: &[f32], r: usize| buf[r * d..(r + 1) * d].to_vec();
+                assert_eq!(rows(&out.final_obs, e.env_index), rows(&o.final_obs, j));
+                let in_group = o.episodes().iter().position(|x| x == e).unwrap();
+                assert_eq!(out.episode_info(k), o.episode_info(in_group));
+                finished += 1;
+            }
+        }
+        assert!(finished > 3, "episodes end inside the groups");
     }
 }

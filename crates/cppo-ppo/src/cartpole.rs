@@ -5,7 +5,7 @@
 //! (including the terminating one); truncated after 500 steps; reset state uniform in
 //! ±0.05. State is f64 like gymnasium's numpy state; observations are its f32 cast.
 
-use crate::vec_env::{EnvDescription, EnvError, EpisodeStats, StepBuffers, VecEnv};
+use crate::vec_env::{EnvDescription, EnvError, EnvGroup, EpisodeStats, StepBuffers, VecEnv};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
@@ -135,6 +135,69 @@ impl CartPoleVecEnv {
     }
 }
 
+/// Steps `carts` (copies `first..`) with one action each into `out` (sized for them).
+fn step_carts(
+    first: usize,
+    carts: &mut [CartPole],
+    actions: &[u32],
+    out: &mut StepBuffers,
+) -> Result<(), EnvError> {
+    if actions.len() != carts.len() {
+        return Err(EnvError::new(format!(
+            "CartPole: {} actions for {} envs",
+            actions.len(),
+            carts.len()
+        )));
+    }
+    out.clear_episodes();
+    for (i, (cart, &action)) in carts.iter_mut().zip(actions).enumerate() {
+        if action > 1 {
+            return Err(EnvError::new(format!(
+                "CartPole: action {action} not in 0..2"
+            )));
+        }
+        let (reward, terminated, truncated) = cart.step(action);
+        out.rewards[i] = reward;
+        out.terminated[i] = terminated;
+        out.truncated[i] = truncated;
+        let row = i * CARTPOLE_OBS_DIM..(i + 1) * CARTPOLE_OBS_DIM;
+        if terminated || truncated {
+            cart.observe(&mut out.final_obs[row.clone()]);
+            out.push_episode(
+                EpisodeStats {
+                    env_index: first + i,
+                    episode_return: cart.episode_return,
+                    length: cart.steps,
+                },
+                &[],
+            );
+            cart.reset();
+        }
+        cart.observe(&mut out.obs[row]);
+    }
+    Ok(())
+}
+
+/// Consecutive carts of a [`CartPoleVecEnv`], stepped on their own.
+struct CartPoleGroup<'a> {
+    first: usize,
+    carts: &'a mut [CartPole],
+}
+
+impl EnvGroup for CartPoleGroup<'_> {
+    fn first_env(&self) -> usize {
+        self.first
+    }
+
+    fn num_envs(&self) -> usize {
+        self.carts.len()
+    }
+
+    fn step(&mut self, actions: &[u32], out: &mut StepBuffers) -> Result<(), EnvError> {
+        step_carts(self.first, self.carts, actions, out)
+    }
+}
+
 impl VecEnv for CartPoleVecEnv {
     fn description(&self) -> EnvDescription {
         EnvDescription {
@@ -177,40 +240,22 @@ impl VecEnv for CartPoleVecEnv {
     }
 
     fn step(&mut self, actions: &[u32], out: &mut StepBuffers) -> Result<(), EnvError> {
-        if actions.len() != self.carts.len() {
-            return Err(EnvError::new(format!(
-                "CartPole: {} actions for {} envs",
-                actions.len(),
-                self.carts.len()
-            )));
-        }
-        out.clear_episodes();
-        for (i, (cart, &action)) in self.carts.iter_mut().zip(actions).enumerate() {
-            if action > 1 {
-                return Err(EnvError::new(format!(
-                    "CartPole: action {action} not in 0..2"
-                )));
-            }
-            let (reward, terminated, truncated) = cart.step(action);
-            out.rewards[i] = reward;
-            out.terminated[i] = terminated;
-            out.truncated[i] = truncated;
-            let row = i * CARTPOLE_OBS_DIM..(i + 1) * CARTPOLE_OBS_DIM;
-            if terminated || truncated {
-                cart.observe(&mut out.final_obs[row.clone()]);
-                out.push_episode(
-                    EpisodeStats {
-                        env_index: i,
-                        episode_return: cart.episode_return,
-                        length: cart.steps,
-                    },
-                    &[],
-                );
-                cart.reset();
-            }
-            cart.observe(&mut out.obs[row]);
-        }
-        Ok(())
+        step_carts(0, &mut self.carts, actions, out)
+    }
+
+    fn groups(&mut self, group_envs: usize) -> Option<Vec<Box<dyn EnvGroup + Send + '_>>> {
+        let groups = self
+            .carts
+            .chunks_mut(group_envs.max(1))
+            .enumerate()
+            .map(|(g, carts)| {
+                Box::new(CartPoleGroup {
+                    first: g * group_envs,
+                    carts,
+                }) as Box<dyn EnvGroup + Send + '_>
+            })
+            .collect();
+        Some(groups)
     }
 
     fn save_state(&self) -> Option<Vec<u8>> {

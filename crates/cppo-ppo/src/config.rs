@@ -47,6 +47,12 @@ pub struct PpoConfig {
     pub seed: u64,
     /// Environment copies stepped together; must equal the env's `num_envs`. Default 8.
     pub num_envs: usize,
+    /// Env copies per rollout group (for an env that can be split, [`crate::VecEnv::groups`]):
+    /// each group's whole rollout (its inference, sampling and env steps) runs on one thread,
+    /// so at most ⌈`num_envs` / `rollout_group_envs`⌉ threads share a rollout. Results depend on
+    /// it, never on the thread count. Default 16: the built-in 32-copy configs give one group
+    /// per core of a 2-core machine; lower it for more cores (smaller inference batches).
+    pub rollout_group_envs: usize,
     /// Steps per copy per rollout; batch = `num_envs × rollout_steps`. Default 256
     /// (batch 2048, Stable-Baselines3's `n_steps`).
     pub rollout_steps: usize,
@@ -98,6 +104,7 @@ impl Default for PpoConfig {
         Self {
             seed: 0,
             num_envs: 8,
+            rollout_group_envs: 16,
             rollout_steps: 256,
             minibatch_size: 64,
             epochs: 20,
@@ -184,6 +191,7 @@ impl PpoConfig {
             }
         }
         positive("num_envs", self.num_envs)?;
+        positive("rollout_group_envs", self.rollout_group_envs)?;
         positive("rollout_steps", self.rollout_steps)?;
         positive("minibatch_size", self.minibatch_size)?;
         if self.batch_size() > MAX_BATCH_SIZE {
@@ -272,6 +280,7 @@ mod tests {
             c.validate().unwrap_err().field
         };
         assert_eq!(bad(|c| c.num_envs = 0), "num_envs");
+        assert_eq!(bad(|c| c.rollout_group_envs = 0), "rollout_group_envs");
         assert_eq!(bad(|c| c.minibatch_size = 100), "minibatch_size");
         assert_eq!(bad(|c| c.gamma = 1.5), "gamma");
         assert_eq!(bad(|c| c.actor_lr = f32::NAN), "actor_lr");

@@ -60,4 +60,6 @@ pub use network::{ActorCriticScratch, MlpActorCritic, ParamGroup, PolicyValueNet
 pub use policy::{ActionMode, Policy};
 pub use rollout::RolloutBuffer;
 pub use trainer::{Counters, Trainer, UpdateReport};
-pub use vec_env::{EnvDescription, EnvError, EpisodeStats, OutcomeField, StepBuffers, VecEnv};
+pub use vec_env::{
+    EnvDescription, EnvError, EnvGroup, EpisodeStats, OutcomeField, StepBuffers, VecEnv,
+};

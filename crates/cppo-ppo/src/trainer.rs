@@ -64,7 +64,7 @@ pub struct Trainer<N: PolicyValueNet = MlpActorCritic> {
     /// Description of the last env trained on (stored in checkpoints).
     pub(crate) env_description: Option<EnvDescription>,
     rollout: RolloutBuffer,
-    collector: RolloutCollector,
+    collector: RolloutCollector<N::Scratch>,
     minibatch: MinibatchUpdate<N::Scratch>,
     started: Instant,
 }
@@ -96,12 +96,12 @@ impl<N: PolicyValueNet> Trainer<N> {
     /// A trainer around an already initialised network; `rng` continues from its init.
     pub fn with_network(config: PpoConfig, net: N, rng: Pcg64) -> Result<Self, PpoError> {
         config.validate()?;
-        let (n, d, a) = (config.num_envs, net.obs_dim(), net.num_actions());
+        let (n, d) = (config.num_envs, net.obs_dim());
         let actor_len = net.params(ParamGroup::Actor).len();
         let critic_len = net.params(ParamGroup::Critic).len();
         Ok(Self {
             rollout: RolloutBuffer::new(config.rollout_steps, n, d),
-            collector: RolloutCollector::new(n, d, a),
+            collector: RolloutCollector::new(),
             minibatch: MinibatchUpdate::new(&net, &config),
             actor_adam: Adam::new(actor_len),
             critic_adam: Adam::new(critic_len),
@@ -260,7 +260,7 @@ impl<N: PolicyValueNet> Trainer<N> {
         let (episodes, rollout_s, explained_variance, learn, update_s) =
             with_workers_awake(|| -> Result<_, PpoError> {
                 let episodes = self.collector.collect(
-                    &mut self.net,
+                    &self.net,
                     &mut self.rng,
                     env,
                     &mut self.rollout,
@@ -457,16 +457,19 @@ mod tests {
 
     #[test]
     fn parameters_are_bit_identical_for_1_2_and_3_threads() {
-        // 640-row minibatches: chunks of 256, 256 and 128 rows, so that 2 and 3 threads
-        // split the work differently and the short last chunk is exercised.
+        // 20 copies in rollout groups of 8, 8 and 4 copies; 640-row minibatches: chunks of 256,
+        // 256 and 128 rows; so that 2 and 3 threads split the work differently and the short
+        // last group and chunk are exercised.
         let cfg = PpoConfig {
-            num_envs: 4,
-            rollout_steps: 160,
+            num_envs: 20,
+            rollout_group_envs: 8,
+            rollout_steps: 32,
             minibatch_size: 640,
             epochs: 2,
             ..PpoConfig::cartpole()
         };
         assert_eq!(cfg.minibatch_size.div_ceil(crate::gradient::CHUNK_ROWS), 3);
+        assert_eq!(cfg.num_envs.div_ceil(cfg.rollout_group_envs), 3);
         let one = bits_after(&cfg, 1, 3);
         assert_eq!(one, bits_after(&cfg, 2, 3), "2 threads differ from 1");
         assert_eq!(one, bits_after(&cfg, 3, 3), "3 threads differ from 1");

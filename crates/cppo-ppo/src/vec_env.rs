@@ -18,6 +18,10 @@
 //!   [`EnvDescription::episode_info`]).
 //! * Determinism: `reset(seed)` followed by the same actions gives the same results. For
 //!   bit-identical resume, the env serialises its whole state with [`VecEnv::save_state`].
+//! * Groups (optional): an env that can hand out disjoint groups of consecutive copies
+//!   ([`VecEnv::groups`]) lets the trainer run a whole rollout of each group on one thread,
+//!   inference included, instead of one parallel phase per step. Stepping the groups must give
+//!   exactly what stepping the whole batch gives.
 
 use serde::{Deserialize, Serialize};
 
@@ -174,6 +178,19 @@ impl StepBuffers {
     }
 }
 
+/// Consecutive copies `first_env .. first_env + num_envs` of a [`VecEnv`], stepped on their
+/// own (see [`VecEnv::groups`]).
+pub trait EnvGroup {
+    /// Index of the group's first copy in the whole batch.
+    fn first_env(&self) -> usize;
+    /// Copies in the group.
+    fn num_envs(&self) -> usize;
+    /// [`VecEnv::step`] of the group's copies: one action per copy; `out` is sized for the
+    /// group (row `j` is copy `first_env + j`), and its finished episodes carry the copy's index
+    /// in the whole batch.
+    fn step(&mut self, actions: &[u32], out: &mut StepBuffers) -> Result<(), EnvError>;
+}
+
 /// A batch of `num_envs` copies of one task, stepped together. See the module docs for the
 /// auto-reset, termination and determinism contract.
 pub trait VecEnv {
@@ -194,6 +211,12 @@ pub trait VecEnv {
     fn reset(&mut self, seed: u64, obs: &mut [f32]) -> Result<(), EnvError>;
     /// Applies one action per copy and fills `out` (calling `out.clear_episodes()` first).
     fn step(&mut self, actions: &[u32], out: &mut StepBuffers) -> Result<(), EnvError>;
+    /// The copies as disjoint groups of `group_envs` consecutive copies (the last may be
+    /// shorter), in order, which may be stepped on different threads at once; `None` (the
+    /// default) for an env that only steps as a whole.
+    fn groups(&mut self, _group_envs: usize) -> Option<Vec<Box<dyn EnvGroup + Send + '_>>> {
+        None
+    }
     /// Serialises the complete state (every copy, generators, running episode statistics), or
     /// `None` if the env cannot; then a resumed run restarts episodes and is not bit-identical.
     fn save_state(&self) -> Option<Vec<u8>> {
