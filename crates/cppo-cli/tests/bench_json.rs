@@ -63,6 +63,8 @@ fn bench_json_prints_only_json_lines_with_the_common_keys() {
         ("task-batched", Some(4), 2),
         ("train", None, 1),
         ("train", None, 2),
+        ("train-traffic", None, 1),
+        ("train-traffic", None, 2),
         ("render-gif", Some(4), 1),
     ]
     .into_iter()

@@ -4,8 +4,9 @@
 //!
 //! One row per measurement, in this order: `intersection-v0` (highway-env's defaults, 1
 //! thread), `task` at N_sv 0 / 4 / 8 (1 thread), `task-batched` (`--envs` envs, N_sv 4, 1 and 2
-//! threads), `train` (the built-in cppo config for `--train-updates` updates, 1 and 2 threads)
-//! and `render-gif`. Every row has `scenario`, `vehicles` (null where the count is not fixed),
+//! threads), `train` (the built-in cppo config for `--train-updates` updates, its no-traffic
+//! first stage, 1 and 2 threads), `train-traffic` (the same with the built-in `ppo_eps0.15`
+//! config, which trains on CPPO's final 0–6-vehicle traffic from the start) and `render-gif`. Every row has `scenario`, `vehicles` (null where the count is not fixed),
 //! `threads`, `agent_steps_per_s` (decisions per second; frames per second for `render-gif`)
 //! and `peak_rss_mb` (the process's peak resident memory so far, null where the OS does not
 //! report it), plus a few row-specific fields. `--json` prints each row as one JSON object per
@@ -115,11 +116,16 @@ fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> Result<T, C
     })
 }
 
-/// CPPO training (built-in config) for `updates` updates inside a pool of `threads`:
-/// (decisions per second of training time, decisions, training seconds, updates).
-fn train_rate(dir: &Path, threads: usize, updates: u64) -> Result<(f64, u64, f64, u64), CliError> {
-    let cfg = Method::Cppo.config();
-    let out = dir.join(format!("train-{threads}threads"));
+/// Training with the built-in config of `method` for `updates` updates inside a pool of
+/// `threads`: (decisions per second of training time, decisions, training seconds, updates).
+fn train_rate(
+    dir: &Path,
+    method: Method,
+    threads: usize,
+    updates: u64,
+) -> Result<(f64, u64, f64, u64), CliError> {
+    let cfg = method.config();
+    let out = dir.join(format!("train-{}-{threads}threads", method.name()));
     let opts = RunOptions {
         progress: false,
         stop_after_updates: Some(updates),
@@ -211,14 +217,29 @@ fn measure(args: &Args, dir: &Path) -> Result<Vec<Row>, CliError> {
         );
     }
 
-    for threads in [1usize, 2] {
-        let (rate, decisions, seconds, updates) = train_rate(dir, threads, args.train_updates)?;
-        rows.push(
-            Row::new("train", None, threads, rate)
-                .with("updates", json!(updates))
-                .with("decisions", json!(decisions))
-                .with("train_seconds", json!(seconds)),
-        );
+    // `train`: CPPO's first updates, in its no-traffic stage; `train-traffic`: the PPO₁
+    // baseline, which trains on CPPO's stage-3 traffic (0–6 vehicles) from the start, as most
+    // of a full CPPO run does.
+    for (scenario, method, traffic) in [
+        ("train", Method::Cppo, "none (CPPO stage 1)"),
+        (
+            "train-traffic",
+            Method::PpoEps015,
+            "0-6 vehicles (CPPO stage 3)",
+        ),
+    ] {
+        for threads in [1usize, 2] {
+            let (rate, decisions, seconds, updates) =
+                train_rate(dir, method, threads, args.train_updates)?;
+            rows.push(
+                Row::new(scenario, None, threads, rate)
+                    .with("method", json!(method.name()))
+                    .with("traffic", json!(traffic))
+                    .with("updates", json!(updates))
+                    .with("decisions", json!(decisions))
+                    .with("train_seconds", json!(seconds)),
+            );
+        }
     }
 
     let mut env = TaskEnv::new(cfg.clone()).expect("default config is valid");
