@@ -139,6 +139,7 @@ fn flags_out_of_range() {
     );
     assert_bad_input(&["reproduce", "--seeds", "0"], &["--seeds", "at least 1"]);
     assert_bad_input(&["bench", "--decisions", "0"], &["--decisions"]);
+    assert_bad_input(&["bench", "--repeats", "0"], &["--repeats"]);
     let out = scratch("render-range");
     let png = out.join("x.png");
     let png = png.to_str().unwrap();

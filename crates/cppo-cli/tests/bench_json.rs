@@ -15,6 +15,8 @@ fn bench_json_prints_only_json_lines_with_the_common_keys() {
             "200",
             "--train-updates",
             "1",
+            "--repeats",
+            "2",
         ])
         .output()
         .expect("cppo runs");
@@ -38,6 +40,8 @@ fn bench_json_prints_only_json_lines_with_the_common_keys() {
             "threads",
             "agent_steps_per_s",
             "peak_rss_mb",
+            "median_agent_steps_per_s",
+            "repeats",
         ] {
             assert!(obj.contains_key(key), "{key} missing from {line}");
         }
@@ -47,6 +51,11 @@ fn bench_json_prints_only_json_lines_with_the_common_keys() {
         assert!(obj["vehicles"].is_null() || vehicles.is_some(), "{line}");
         let rate = obj["agent_steps_per_s"].as_f64().expect("a rate");
         assert!(rate.is_finite() && rate > 0.0, "{line}");
+        // The best of the runs is at least their median; all rows but the GIF are repeated.
+        let median = obj["median_agent_steps_per_s"].as_f64().expect("a median");
+        assert!(median > 0.0 && median <= rate, "{line}");
+        let repeats = if scenario == "render-gif" { 1 } else { 2 };
+        assert_eq!(obj["repeats"].as_u64(), Some(repeats), "{line}");
         if cfg!(target_os = "linux") {
             let rss = obj["peak_rss_mb"].as_f64().expect("peak RSS on Linux");
             assert!(rss > 0.0 && rss >= last_rss, "peak RSS went down: {line}");

@@ -6,11 +6,17 @@
 //! thread), `task` at N_sv 0 / 4 / 8 (1 thread), `task-batched` (`--envs` envs, N_sv 4, 1 and 2
 //! threads), `train` (the built-in cppo config for `--train-updates` updates, its no-traffic
 //! first stage, 1 and 2 threads), `train-traffic` (the same with the built-in `ppo_eps0.15`
-//! config, which trains on CPPO's final 0–6-vehicle traffic from the start) and `render-gif`. Every row has `scenario`, `vehicles` (null where the count is not fixed),
-//! `threads`, `agent_steps_per_s` (decisions per second; frames per second for `render-gif`)
-//! and `peak_rss_mb` (the process's peak resident memory so far, null where the OS does not
-//! report it), plus a few row-specific fields. `--json` prints each row as one JSON object per
-//! line; the default is a table of the same rows.
+//! config, which trains on CPPO's final 0–6-vehicle traffic from the start) and `render-gif`.
+//! Every row has `scenario`, `vehicles` (null where the count is not fixed), `threads`,
+//! `agent_steps_per_s` (decisions per second; frames per second for `render-gif`) and
+//! `peak_rss_mb` (the process's peak resident memory so far, null where the OS does not report
+//! it), plus a few row-specific fields. `--json` prints each row as one JSON object per line;
+//! the default is a table of the same rows.
+//!
+//! Each rate but `render-gif`'s is measured `--repeats` times (the 1- and 2-thread runs of a
+//! pair interleaved) and `agent_steps_per_s` is the best of them: on a shared machine other
+//! work only ever slows a run down, so the fastest run is the closest to what the code itself
+//! costs. Every row also gives `median_agent_steps_per_s` and `repeats`.
 
 use crate::episode_render::{write_gif, Decorations};
 use crate::error::CliError;
@@ -42,9 +48,46 @@ pub struct Args {
     /// PPO updates of each training measurement (4,096 decisions each with the cppo config).
     #[arg(long, default_value_t = 10)]
     pub train_updates: u64,
+    /// Runs of each measurement; the best is reported, with the median beside it.
+    #[arg(long, default_value_t = 3)]
+    pub repeats: usize,
     /// Print one JSON object per row, one per line.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The rates of repeated runs of one measurement.
+#[derive(Debug, Default)]
+struct Rates(Vec<f64>);
+
+impl Rates {
+    /// The fastest run.
+    fn best(&self) -> f64 {
+        self.0.iter().copied().fold(f64::NAN, f64::max)
+    }
+
+    /// The median run (the mean of the middle two for an even count).
+    fn median(&self) -> f64 {
+        let mut sorted = self.0.clone();
+        sorted.sort_by(f64::total_cmp);
+        let n = sorted.len();
+        match n {
+            0 => f64::NAN,
+            _ if n % 2 == 1 => sorted[n / 2],
+            _ => (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0,
+        }
+    }
+}
+
+/// `measure` run `repeats` times.
+fn repeated(
+    repeats: usize,
+    mut measure: impl FnMut() -> Result<f64, CliError>,
+) -> Result<Rates, CliError> {
+    (0..repeats)
+        .map(|_| measure())
+        .collect::<Result<_, _>>()
+        .map(Rates)
 }
 
 /// One measurement.
@@ -59,14 +102,17 @@ struct Row {
 }
 
 impl Row {
-    fn new(scenario: &'static str, vehicles: Option<u32>, threads: usize, rate: f64) -> Row {
+    fn new(scenario: &'static str, vehicles: Option<u32>, threads: usize, rates: &Rates) -> Row {
         Row {
             scenario,
             vehicles,
             threads,
-            agent_steps_per_s: rate,
+            agent_steps_per_s: rates.best(),
             peak_rss_mb: peak_rss_mb(),
-            extra: Vec::new(),
+            extra: vec![
+                ("median_agent_steps_per_s", json!(rates.median())),
+                ("repeats", json!(rates.0.len())),
+            ],
         }
     }
 
@@ -116,14 +162,32 @@ fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> Result<T, C
     })
 }
 
+/// The thread counts of the rows measured on several.
+const THREAD_COUNTS: [usize; 2] = [1, 2];
+
+/// `measure(threads)` for every count of [`THREAD_COUNTS`], `repeats` rounds with the counts
+/// interleaved (so a slow spell of the machine hits both alike); the rates per count.
+fn by_thread_count(
+    repeats: usize,
+    mut measure: impl FnMut(usize) -> Result<f64, CliError>,
+) -> Result<Vec<Rates>, CliError> {
+    let mut rates: Vec<Rates> = THREAD_COUNTS.iter().map(|_| Rates::default()).collect();
+    for _ in 0..repeats {
+        for (k, &threads) in THREAD_COUNTS.iter().enumerate() {
+            rates[k].0.push(measure(threads)?);
+        }
+    }
+    Ok(rates)
+}
+
 /// Training with the built-in config of `method` for `updates` updates inside a pool of
-/// `threads`: (decisions per second of training time, decisions, training seconds, updates).
+/// `threads`: (decisions per second of training time, decisions, updates).
 fn train_rate(
     dir: &Path,
     method: Method,
     threads: usize,
     updates: u64,
-) -> Result<(f64, u64, f64, u64), CliError> {
+) -> Result<(f64, u64, u64), CliError> {
     let cfg = method.config();
     let out = dir.join(format!("train-{}-{threads}threads", method.name()));
     let opts = RunOptions {
@@ -133,19 +197,17 @@ fn train_rate(
     let summary = in_pool(threads, || train(&cfg, &out, &opts, &mut NoObserver))?
         .map_err(|e| CliError::runtime(e.to_string()))?;
     let _ = std::fs::remove_dir_all(&out);
-    let seconds = summary.train_seconds;
     Ok((
-        summary.env_steps as f64 / seconds,
+        summary.env_steps as f64 / summary.train_seconds,
         summary.env_steps,
-        seconds,
         summary.updates,
     ))
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
-    if args.decisions == 0 || args.envs == 0 || args.train_updates == 0 {
+    if args.decisions == 0 || args.envs == 0 || args.train_updates == 0 || args.repeats == 0 {
         return Err(CliError::input(
-            "--decisions, --envs and --train-updates must be at least 1",
+            "--decisions, --envs, --train-updates and --repeats must be at least 1",
         ));
     }
     let dir = std::env::temp_dir().join(format!("cppo-bench-{}", std::process::id()));
@@ -191,27 +253,36 @@ fn measure(args: &Args, dir: &Path) -> Result<Vec<Row>, CliError> {
     let frames_per_decision = cfg.simulation.frames_per_action() as f64;
     let mut rows = Vec::new();
 
-    let rate = stock_env_steps_per_s(&IntersectionConfig::default(), args.decisions)
-        .map_err(|e| CliError::runtime(e.to_string()))?;
-    rows.push(Row::new("intersection-v0", None, 1, rate).with("steps", json!(args.decisions)));
+    let rates = repeated(args.repeats, || {
+        stock_env_steps_per_s(&IntersectionConfig::default(), args.decisions)
+            .map_err(|e| CliError::runtime(e.to_string()))
+    })?;
+    rows.push(Row::new("intersection-v0", None, 1, &rates).with("steps", json!(args.decisions)));
 
     for n in [0u32, 4, 8] {
-        let rate = single_env_decisions_per_s(&cfg, n, args.decisions)
-            .map_err(|e| CliError::input(e.to_string()))?;
+        let rates = repeated(args.repeats, || {
+            single_env_decisions_per_s(&cfg, n, args.decisions)
+                .map_err(|e| CliError::input(e.to_string()))
+        })?;
         rows.push(
-            Row::new("task", Some(n), 1, rate)
+            Row::new("task", Some(n), 1, &rates)
                 .with("decisions", json!(args.decisions))
-                .with("sim_frames_per_s", json!(rate * frames_per_decision)),
+                .with(
+                    "sim_frames_per_s",
+                    json!(rates.best() * frames_per_decision),
+                ),
         );
     }
 
-    for threads in [1usize, 2] {
-        let rate = in_pool(threads, || {
+    let batched = by_thread_count(args.repeats, |threads| {
+        in_pool(threads, || {
             batched_decisions_per_s(&cfg, args.envs, 4, args.decisions)
         })?
-        .map_err(|e| CliError::runtime(e.to_string()))?;
+        .map_err(|e| CliError::runtime(e.to_string()))
+    })?;
+    for (threads, rates) in THREAD_COUNTS.into_iter().zip(&batched) {
         rows.push(
-            Row::new("task-batched", Some(4), threads, rate)
+            Row::new("task-batched", Some(4), threads, rates)
                 .with("envs", json!(args.envs))
                 .with("decisions", json!(args.decisions)),
         );
@@ -228,16 +299,21 @@ fn measure(args: &Args, dir: &Path) -> Result<Vec<Row>, CliError> {
             "0-6 vehicles (CPPO stage 3)",
         ),
     ] {
-        for threads in [1usize, 2] {
-            let (rate, decisions, seconds, updates) =
-                train_rate(dir, method, threads, args.train_updates)?;
+        let mut runs = (0, 0);
+        let trained = by_thread_count(args.repeats, |threads| {
+            let (rate, decisions, updates) = train_rate(dir, method, threads, args.train_updates)?;
+            runs = (decisions, updates);
+            Ok(rate)
+        })?;
+        let (decisions, updates) = runs;
+        for (threads, rates) in THREAD_COUNTS.into_iter().zip(&trained) {
             rows.push(
-                Row::new(scenario, None, threads, rate)
+                Row::new(scenario, None, threads, rates)
                     .with("method", json!(method.name()))
                     .with("traffic", json!(traffic))
                     .with("updates", json!(updates))
                     .with("decisions", json!(decisions))
-                    .with("train_seconds", json!(seconds)),
+                    .with("train_seconds", json!(decisions as f64 / rates.best())),
             );
         }
     }
@@ -261,10 +337,41 @@ fn measure(args: &Args, dir: &Path) -> Result<Vec<Row>, CliError> {
     )?;
     let gif_s = start.elapsed().as_secs_f64();
     rows.push(
-        Row::new("render-gif", Some(4), 1, frames as f64 / gif_s)
-            .with("frames", json!(frames))
-            .with("ms_per_frame", json!(gif_s * 1000.0 / frames as f64))
-            .with("size_px", json!(RenderOptions::default().width_px)),
+        Row::new(
+            "render-gif",
+            Some(4),
+            1,
+            &Rates(vec![frames as f64 / gif_s]),
+        )
+        .with("frames", json!(frames))
+        .with("ms_per_frame", json!(gif_s * 1000.0 / frames as f64))
+        .with("size_px", json!(RenderOptions::default().width_px)),
     );
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rates_give_the_fastest_run_and_the_median() {
+        let odd = Rates(vec![3.0, 9.0, 1.0]);
+        assert_eq!((odd.best(), odd.median()), (9.0, 3.0));
+        let even = Rates(vec![4.0, 1.0, 2.0, 8.0]);
+        assert_eq!((even.best(), even.median()), (8.0, 3.0));
+    }
+
+    #[test]
+    fn thread_counts_are_interleaved_round_by_round() {
+        let mut order = Vec::new();
+        let rates = by_thread_count(2, |threads| {
+            order.push(threads);
+            Ok(order.len() as f64)
+        })
+        .unwrap();
+        assert_eq!(order, [1, 2, 1, 2]);
+        assert_eq!(rates[0].0, [1.0, 3.0]);
+        assert_eq!(rates[1].0, [2.0, 4.0]);
+    }
 }
