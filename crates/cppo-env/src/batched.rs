@@ -16,7 +16,12 @@
 //! follows its own seed as a single environment would ([`follow_on_seed`]). Either way results
 //! do not depend on the number of threads, nor on how the envs are spread over them.
 //! Nothing allocates inside [`BatchedEnv::step`] once the scenario buffers have grown.
+//!
+//! [`BatchedEnv::groups_mut`] splits the batch into [`BatchGroup`]s of consecutive envs, each
+//! stepped on its own thread with the same results (the trainer runs a whole rollout per group).
 
+pub use crate::batch_group::BatchGroup;
+use crate::batch_group::{check_actions, step_slot};
 use crate::config::{ConfigError, TaskConfig};
 use crate::env::{EnvError, StepInfo, TaskEnv};
 use crate::outcome::Outcome;
@@ -28,7 +33,7 @@ pub use crate::seeding::{episode_seed, follow_on_seed};
 
 /// Where an env slot's episode seeds come from.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum SeedStream {
+pub(crate) enum SeedStream {
     /// Episode k of env i is `episode_seed(run_seed, i, k)`.
     Run,
     /// Episode k is `follow_on_seed(seed, k)`.
@@ -69,33 +74,14 @@ pub struct BatchState {
     pub slots: Vec<SlotState>,
 }
 
-/// What stepping one env slot touches: its index, the slot, its rows of the buffers
-/// (obs, final_obs, reward, terminated, truncated, finished, info) and its action.
-type SlotStep<'a> = (
-    usize,
-    (
-        (
-            (
-                (
-                    (((&'a mut Slot, &'a mut [f32]), &'a mut [f32]), &'a mut f32),
-                    &'a mut bool,
-                ),
-                &'a mut bool,
-            ),
-            &'a mut Option<EpisodeStats>,
-        ),
-        &'a mut Option<StepInfo>,
-    ),
-    u32,
-);
-
-struct Slot {
-    env: TaskEnv,
-    stream: SeedStream,
-    episode: u64,
-    episode_return: f64,
-    n_sv: u32,
-    actions: Vec<u8>,
+/// One env of the batch with its episode bookkeeping.
+pub(crate) struct Slot {
+    pub(crate) env: TaskEnv,
+    pub(crate) stream: SeedStream,
+    pub(crate) episode: u64,
+    pub(crate) episode_return: f64,
+    pub(crate) n_sv: u32,
+    pub(crate) actions: Vec<u8>,
 }
 
 /// M task environments.
@@ -376,112 +362,7 @@ impl BatchedEnv {
     }
 }
 
-/// Consecutive slots `first_env ..` of a [`BatchedEnv`] with their rows of its buffers (the
-/// same fields, for these envs only); see [`BatchedEnv::groups_mut`].
-pub struct BatchGroup<'a> {
-    first_env: usize,
-    run_seed: u64,
-    obs_dim: usize,
-    slots: &'a mut [Slot],
-    pub obs: &'a mut [f32],
-    pub final_obs: &'a mut [f32],
-    pub rewards: &'a mut [f32],
-    pub terminated: &'a mut [bool],
-    pub truncated: &'a mut [bool],
-    /// `Some(stats)` for an env whose episode ended this step (`env_index` in the whole batch).
-    pub finished: &'a mut [Option<EpisodeStats>],
-    pub infos: &'a mut [Option<StepInfo>],
-}
-
-impl BatchGroup<'_> {
-    /// Index of the group's first env in the batch.
-    pub fn first_env(&self) -> usize {
-        self.first_env
-    }
-
-    /// Envs in the group.
-    pub fn num_envs(&self) -> usize {
-        self.slots.len()
-    }
-
-    /// Observation length.
-    pub fn obs_dim(&self) -> usize {
-        self.obs_dim
-    }
-
-    /// Step every env of the group with its action, on the calling thread.
-    pub fn step(&mut self, actions: &[u32]) -> Result<(), EnvError> {
-        check_actions(actions, self.slots.len())?;
-        self.step_checked(actions)
-    }
-
-    fn step_checked(&mut self, actions: &[u32]) -> Result<(), EnvError> {
-        let dim = self.obs_dim;
-        let (first, run_seed) = (self.first_env, self.run_seed);
-        self.slots
-            .iter_mut()
-            .zip(self.obs.chunks_mut(dim))
-            .zip(self.final_obs.chunks_mut(dim))
-            .zip(self.rewards.iter_mut())
-            .zip(self.terminated.iter_mut())
-            .zip(self.truncated.iter_mut())
-            .zip(self.finished.iter_mut())
-            .zip(self.infos.iter_mut())
-            .enumerate()
-            .map(|(j, x)| (first + j, x, actions[j]))
-            .try_for_each(|s| step_slot(run_seed, s))
-    }
-}
-
-/// Errors unless there is one action in 0..5 per env.
-fn check_actions(actions: &[u32], num_envs: usize) -> Result<(), EnvError> {
-    if actions.len() != num_envs {
-        return Err(EnvError::BadBuffer {
-            got: actions.len(),
-            expected: num_envs,
-        });
-    }
-    if let Some(&bad) = actions
-        .iter()
-        .find(|&&a| a as usize >= crate::env::NUM_ACTIONS)
-    {
-        return Err(EnvError::BadAction(bad));
-    }
-    Ok(())
-}
-
-/// Steps env `i` (its slot and rows) with its action; auto-resets a finished episode.
-fn step_slot(
-    run_seed: u64,
-    (i, (((((((slot, obs), final_obs), reward), term), trunc), finished), step_info), action): SlotStep<'_>,
-) -> Result<(), EnvError> {
-    let info: StepInfo = slot.env.step(action, obs)?;
-    *step_info = Some(info);
-    slot.actions.push(action as u8);
-    slot.episode_return += info.reward;
-    *reward = info.reward as f32;
-    *term = info.terminated;
-    *trunc = info.truncated;
-    *finished = None;
-    if let Some(outcome) = info.outcome {
-        final_obs.copy_from_slice(obs);
-        *finished = Some(EpisodeStats {
-            env_index: i,
-            seed: slot.env.seed(),
-            episode_return: slot.episode_return,
-            length: slot.env.steps(),
-            outcome,
-            n_car: info.n_car,
-            n_sv: slot.n_sv,
-            time_s: info.time_s,
-        });
-        slot.episode += 1;
-        start_episode(slot, run_seed, i, obs);
-    }
-    Ok(())
-}
-
-fn start_episode(slot: &mut Slot, run_seed: u64, i: usize, obs: &mut [f32]) {
+pub(crate) fn start_episode(slot: &mut Slot, run_seed: u64, i: usize, obs: &mut [f32]) {
     let seed = match slot.stream {
         SeedStream::Run => episode_seed(run_seed, i as u64, slot.episode),
         SeedStream::Own(seed) => follow_on_seed(seed, slot.episode),

@@ -7,6 +7,7 @@
 //! Data flow: [`config`] → scenario spawning → world step (cppo-sim) → observation /
 //! [`reward`] / [`outcome`] → batched environments.
 
+pub mod batch_group;
 pub mod batched;
 pub mod config;
 pub mod driver;
