@@ -3,15 +3,15 @@
 //! (`cppo_env::evaluate` with its `EVAL_STREAM`), with outcome rates, 95 % Wilson intervals
 //! and the mean time to goal, as a Markdown table, CSV and JSON.
 
+use crate::batch_evaluation::evaluate_policy;
 use crate::error::ExperimentError;
 use crate::task_vec_env::TaskVecEnv;
 use cppo_env::batched::EpisodeStats;
 use cppo_env::config::TaskConfig;
 use cppo_env::driver::{Driver, RandomDriver, RuleDriver};
 use cppo_env::env::TaskEnv;
-use cppo_env::evaluate::{evaluate, wilson_interval_pct, OutcomeSummary, EVAL_STREAM};
+use cppo_env::evaluate::{evaluate, wilson_interval_pct, OutcomeSummary};
 use cppo_env::outcome::Outcome;
-use cppo_env::seeding::episode_seed;
 use cppo_ppo::Policy;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -358,7 +358,7 @@ pub fn csv_field(s: &str) -> String {
 
 /// The report of the episodes played at each vehicle count (`per_count[i]` at `vehicles[i]`,
 /// in episode order).
-fn report_from_episodes(
+pub(crate) fn report_from_episodes(
     label: &str,
     seed: u64,
     vehicles: &[u32],
@@ -411,103 +411,6 @@ pub fn evaluate_with<D: Driver>(
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(report_from_episodes(label, seed, vehicles, &per_count))
-}
-
-/// Why an evaluation with a batch policy stopped.
-#[derive(Debug)]
-pub enum BatchEvalError<E> {
-    /// The policy failed (its own error, passed through).
-    Policy(E),
-    /// The task or an action was invalid.
-    Experiment(ExperimentError),
-}
-
-/// The evaluation protocol of [`evaluate_with`] (the same episodes, seeds and report) for a
-/// policy that acts on a batch: at every decision, `act(obs, rows, actions)` gets the
-/// observations `[rows × obs_dim]` of the episodes still running (in episode order) and writes
-/// one action per row. All episodes of a vehicle count run side by side, so a policy that
-/// answers each row as it would alone gives exactly the report of [`evaluate_with`].
-pub fn evaluate_batch_policy<E>(
-    task: &TaskConfig,
-    mut act: impl FnMut(&[f32], usize, &mut [u32]) -> Result<(), E>,
-    vehicles: &[u32],
-    episodes: usize,
-    seed: u64,
-    label: &str,
-) -> Result<EvalReport, BatchEvalError<E>> {
-    let env_error = |e: cppo_env::env::EnvError| {
-        BatchEvalError::Experiment(ExperimentError::Env(e.to_string()))
-    };
-    let mut template = TaskEnv::new(task.clone())
-        .map_err(|e| BatchEvalError::Experiment(ExperimentError::config("task", e.to_string())))?;
-    let dim = template.obs_dim();
-    let mut per_count = Vec::with_capacity(vehicles.len());
-    for &n in vehicles {
-        template.set_vehicle_count(Some(n));
-        let mut envs: Vec<TaskEnv> = vec![template.clone(); episodes];
-        let mut obs = vec![0.0f32; episodes * dim];
-        let mut returns = vec![0.0f64; episodes];
-        let mut done: Vec<Option<EpisodeStats>> = vec![None; episodes];
-        for (k, (env, o)) in envs.iter_mut().zip(obs.chunks_mut(dim)).enumerate() {
-            env.reset(episode_seed(seed, EVAL_STREAM, k as u64), o)
-                .map_err(env_error)?;
-        }
-        let n_sv: Vec<u32> = envs
-            .iter()
-            .map(|e| e.world().vehicles.len() as u32 - 1)
-            .collect();
-        let mut running: Vec<usize> = (0..episodes).collect();
-        let mut batch = Vec::with_capacity(episodes * dim);
-        let mut actions = vec![0u32; episodes];
-        while !running.is_empty() {
-            batch.clear();
-            for &k in &running {
-                batch.extend_from_slice(&obs[k * dim..(k + 1) * dim]);
-            }
-            act(&batch, running.len(), &mut actions[..running.len()])
-                .map_err(BatchEvalError::Policy)?;
-            for (&k, &a) in running.iter().zip(&actions) {
-                let info = envs[k]
-                    .step(a, &mut obs[k * dim..(k + 1) * dim])
-                    .map_err(env_error)?;
-                returns[k] += info.reward;
-                if let Some(outcome) = info.outcome {
-                    done[k] = Some(EpisodeStats {
-                        env_index: 0,
-                        seed: envs[k].seed(),
-                        episode_return: returns[k],
-                        length: envs[k].steps(),
-                        outcome,
-                        n_car: info.n_car,
-                        n_sv: n_sv[k],
-                        time_s: info.time_s,
-                    });
-                }
-            }
-            running.retain(|&k| done[k].is_none());
-        }
-        per_count.push(done.into_iter().flatten().collect::<Vec<_>>());
-    }
-    Ok(report_from_episodes(label, seed, vehicles, &per_count))
-}
-
-/// Evaluates a policy held in memory.
-pub fn evaluate_policy(
-    policy: &Policy,
-    task: &TaskConfig,
-    vehicles: &[u32],
-    episodes: usize,
-    seed: u64,
-    label: &str,
-) -> Result<EvalReport, ExperimentError> {
-    evaluate_with(
-        task,
-        || PolicyDriver::new(policy.clone(), label),
-        vehicles,
-        episodes,
-        seed,
-        label,
-    )
 }
 
 /// Evaluates `spec` on `task` (for a policy: its own task unless `task` is given).
@@ -588,62 +491,6 @@ mod tests {
         );
         let back: EvalReport = serde_json::from_str(&rep.to_json()).unwrap();
         assert_eq!(back, rep);
-    }
-
-    #[test]
-    fn a_batch_policy_gives_the_report_of_the_same_driver_one_episode_at_a_time() {
-        // The rule driver needs the full state, so compare a policy network instead: a fresh
-        // (untrained) actor acts on observations only.
-        let task = TaskConfig::default();
-        let env = TaskVecEnv::new(&task, 1).unwrap();
-        let trainer = cppo_ppo::Trainer::new(
-            cppo_ppo::PpoConfig::default(),
-            cppo_ppo::VecEnv::obs_dim(&env),
-            cppo_ppo::VecEnv::num_actions(&env),
-        )
-        .unwrap();
-        let policy = Policy::from_trainer(&trainer);
-        let one_by_one = evaluate_policy(&policy, &task, &[0, 3], 12, 4, "p").unwrap();
-        let mut batch_policy = policy.clone();
-        let batched = evaluate_batch_policy(
-            &task,
-            |obs, rows, actions| -> Result<(), ()> {
-                batch_policy.act_batch(
-                    obs,
-                    rows,
-                    cppo_ppo::ActionMode::Greedy,
-                    &mut rand::rngs::mock::StepRng::new(0, 0),
-                    actions,
-                );
-                Ok(())
-            },
-            &[0, 3],
-            12,
-            4,
-            "p",
-        )
-        .unwrap();
-        assert_eq!(batched, one_by_one);
-    }
-
-    #[test]
-    fn a_batch_policy_with_an_action_out_of_range_is_an_error() {
-        let err = evaluate_batch_policy(
-            &TaskConfig::default(),
-            |_, _, actions| -> Result<(), ()> {
-                actions.fill(7);
-                Ok(())
-            },
-            &[0],
-            2,
-            0,
-            "bad",
-        )
-        .unwrap_err();
-        match err {
-            BatchEvalError::Experiment(e) => assert!(e.to_string().contains("action 7"), "{e}"),
-            BatchEvalError::Policy(()) => panic!("the policy did not fail"),
-        }
     }
 
     #[test]

@@ -12,12 +12,14 @@
 //!   layout, state files and checkpoint swap), [`run_logs`] (the metrics CSVs) and
 //!   [`run_progress`] (a bar on a terminal, plain lines in logs);
 //! * [`evaluation`]: outcome rates with Wilson intervals per N_sv, as Markdown, CSV, JSON;
+//!   [`batch_evaluation`] plays a policy's episodes side by side with batched inference;
 //! * [`reproduce`]: trains every method for K seeds, evaluates them and the rule-based
 //!   driver, and writes the report, figures and `results.json`.
 //!
 //! Data flow: [`ExperimentConfig`] → [`training_run::train`] → run directory (CSVs, `pi*/`)
 //! → [`evaluation::evaluate_driver`] → [`reproduce`] → `report.md`, `results.json`, figures.
 
+pub mod batch_evaluation;
 pub mod curriculum;
 pub mod error;
 pub mod evaluation;

@@ -4,10 +4,11 @@
 //! [`crate::run_dir`], the metrics files in [`crate::run_logs`], the progress display in
 //! [`crate::run_progress`].
 
+use crate::batch_evaluation::evaluate_policy;
 pub use crate::curriculum::StageEndReason;
 use crate::curriculum::{PromotionWindow, StageConfig};
 use crate::error::ExperimentError;
-use crate::evaluation::{evaluate_policy, POLICY_TASK_FILE};
+use crate::evaluation::POLICY_TASK_FILE;
 use crate::experiment_config::ExperimentConfig;
 use crate::run_dir::{
     read_run_state, recover_checkpoint, save_run_checkpoint, truncate_csv, CsvRows,

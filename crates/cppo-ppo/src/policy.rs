@@ -146,14 +146,15 @@ impl Policy {
     /// Greedy action for one observation.
     pub fn act(&mut self, obs: &[f32]) -> u32 {
         let mut out = [0u32];
-        self.act_batch(
-            obs,
-            1,
-            ActionMode::Greedy,
-            &mut rand::rngs::mock::StepRng::new(0, 0),
-            &mut out,
-        );
+        self.greedy_actions(obs, 1, &mut out);
         out[0]
+    }
+
+    /// The greedy action of each row of `obs [rows × obs_dim]` into `actions`.
+    pub fn greedy_actions(&mut self, obs: &[f32], rows: usize, actions: &mut [u32]) {
+        // Greedy acting draws nothing: the generator is never used.
+        let mut unused = rand::rngs::mock::StepRng::new(0, 0);
+        self.act_batch(obs, rows, ActionMode::Greedy, &mut unused, actions);
     }
 
     /// One action per row of `obs [rows × obs_dim]` into `actions`; `rng` is used only for

@@ -6,9 +6,8 @@ use crate::config::task_config;
 use crate::errors::{experiment_error, guard};
 use crate::policy::Policy;
 use crate::threads::run_with_threads;
-use cppo_experiments::evaluation::{
-    evaluate_batch_policy, evaluate_driver, evaluate_policy, BatchEvalError, DriverSpec,
-};
+use cppo_experiments::batch_evaluation::{evaluate_batch_policy, evaluate_policy, BatchEvalError};
+use cppo_experiments::evaluation::{evaluate_driver, DriverSpec};
 use numpy::{PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
