@@ -1,16 +1,24 @@
-//! A group of consecutive env slots of a [`BatchedEnv`] with their rows of its buffers, stepped
-//! on one thread ([`BatchedEnv::groups_mut`]), and the stepping of one slot that the whole batch
-//! and its groups share.
+//! A group of consecutive env slots of a [`BatchedEnv`] with their rows of its buffers
+//! ([`BatchedEnv::groups_mut`]), and the stepping of one slot that the whole batch and its
+//! groups share.
 //!
 //! [`BatchedEnv`]: crate::batched::BatchedEnv
 //! [`BatchedEnv::groups_mut`]: crate::batched::BatchedEnv::groups_mut
 
 use crate::batched::{start_episode, EpisodeStats, Slot};
 use crate::env::{EnvError, StepInfo};
+use rayon::prelude::*;
+
+/// The fewest envs of one task when a step is split over the rayon pool. A group's step
+/// (called from its own rayon task, [`BatchGroup::step`]) is then split in halves that
+/// another thread may take: groups whose episodes cost less (fewer vehicles) finish early,
+/// and their thread helps with the others' steps instead of waiting. Two envs (about 40 µs
+/// of simulation with traffic) are long next to a steal.
+const MIN_ENVS_PER_TASK: usize = 2;
 
 /// What stepping one env slot touches: its index, the slot, its rows of the buffers
 /// (obs, final_obs, reward, terminated, truncated, finished, info) and its action.
-pub(crate) type SlotStep<'a> = (
+type SlotStep<'a> = (
     usize,
     (
         (
@@ -64,27 +72,47 @@ impl BatchGroup<'_> {
         self.obs_dim
     }
 
-    /// Step every env of the group with its action, on the calling thread.
+    /// Step every env of the group with its action. Called from a task on the rayon pool, the
+    /// calling thread steps the envs unless an idle thread of the pool takes some of them; the
+    /// results are the same either way.
     pub fn step(&mut self, actions: &[u32]) -> Result<(), EnvError> {
         check_actions(actions, self.slots.len())?;
-        self.step_checked(actions)
+        self.step_checked(actions, true)
     }
 
-    pub(crate) fn step_checked(&mut self, actions: &[u32]) -> Result<(), EnvError> {
+    /// Steps the envs (actions checked) on the rayon pool (`on_pool`) or on the calling
+    /// thread alone.
+    pub(crate) fn step_checked(&mut self, actions: &[u32], on_pool: bool) -> Result<(), EnvError> {
         let dim = self.obs_dim;
         let (first, run_seed) = (self.first_env, self.run_seed);
-        self.slots
-            .iter_mut()
-            .zip(self.obs.chunks_mut(dim))
-            .zip(self.final_obs.chunks_mut(dim))
-            .zip(self.rewards.iter_mut())
-            .zip(self.terminated.iter_mut())
-            .zip(self.truncated.iter_mut())
-            .zip(self.finished.iter_mut())
-            .zip(self.infos.iter_mut())
-            .enumerate()
-            .map(|(j, x)| (first + j, x, actions[j]))
-            .try_for_each(|s| step_slot(run_seed, s))
+        if on_pool {
+            self.slots
+                .par_iter_mut()
+                .zip(self.obs.par_chunks_mut(dim))
+                .zip(self.final_obs.par_chunks_mut(dim))
+                .zip(self.rewards.par_iter_mut())
+                .zip(self.terminated.par_iter_mut())
+                .zip(self.truncated.par_iter_mut())
+                .zip(self.finished.par_iter_mut())
+                .zip(self.infos.par_iter_mut())
+                .with_min_len(MIN_ENVS_PER_TASK)
+                .enumerate()
+                .map(|(j, x)| (first + j, x, actions[j]))
+                .try_for_each(|s| step_slot(run_seed, s))
+        } else {
+            self.slots
+                .iter_mut()
+                .zip(self.obs.chunks_mut(dim))
+                .zip(self.final_obs.chunks_mut(dim))
+                .zip(self.rewards.iter_mut())
+                .zip(self.terminated.iter_mut())
+                .zip(self.truncated.iter_mut())
+                .zip(self.finished.iter_mut())
+                .zip(self.infos.iter_mut())
+                .enumerate()
+                .map(|(j, x)| (first + j, x, actions[j]))
+                .try_for_each(|s| step_slot(run_seed, s))
+        }
     }
 }
 
@@ -106,7 +134,7 @@ pub(crate) fn check_actions(actions: &[u32], num_envs: usize) -> Result<(), EnvE
 }
 
 /// Steps env `i` (its slot and rows) with its action; auto-resets a finished episode.
-pub(crate) fn step_slot(
+fn step_slot(
     run_seed: u64,
     (i, (((((((slot, obs), final_obs), reward), term), trunc), finished), step_info), action): SlotStep<'_>,
 ) -> Result<(), EnvError> {

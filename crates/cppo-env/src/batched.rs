@@ -18,10 +18,11 @@
 //! Nothing allocates inside [`BatchedEnv::step`] once the scenario buffers have grown.
 //!
 //! [`BatchedEnv::groups_mut`] splits the batch into [`BatchGroup`]s of consecutive envs, each
-//! stepped on its own thread with the same results (the trainer runs a whole rollout per group).
+//! stepped from its own rayon task with the same results (the trainer runs a whole rollout per
+//! group); an idle thread takes part of a busier group's step.
 
+use crate::batch_group::check_actions;
 pub use crate::batch_group::BatchGroup;
-use crate::batch_group::{check_actions, step_slot};
 use crate::config::{ConfigError, TaskConfig};
 use crate::env::{EnvError, StepInfo, TaskEnv};
 use crate::outcome::Outcome;
@@ -217,24 +218,7 @@ impl BatchedEnv {
 
     fn step_on(&mut self, actions: &[u32], parallel: bool) -> Result<(), EnvError> {
         check_actions(actions, self.slots.len())?;
-        let dim = self.obs_dim;
-        let run_seed = self.run_seed;
-        if parallel {
-            self.slots
-                .par_iter_mut()
-                .zip(self.obs.par_chunks_mut(dim))
-                .zip(self.final_obs.par_chunks_mut(dim))
-                .zip(self.rewards.par_iter_mut())
-                .zip(self.terminated.par_iter_mut())
-                .zip(self.truncated.par_iter_mut())
-                .zip(self.finished.par_iter_mut())
-                .zip(self.infos.par_iter_mut())
-                .enumerate()
-                .map(|(i, x)| (i, x, actions[i]))
-                .try_for_each(|s| step_slot(run_seed, s))
-        } else {
-            self.whole_group().step_checked(actions)
-        }
+        self.whole_group().step_checked(actions, parallel)
     }
 
     /// Every env as one group (no allocation, unlike [`BatchedEnv::groups_mut`]).
