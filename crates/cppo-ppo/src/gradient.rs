@@ -142,7 +142,13 @@ impl<S: Send> MinibatchGradient<S> {
             .with_max_len(1)
             .for_each(|(c, idx)| {
                 for (j, &k) in idx.iter().enumerate() {
-                    c.obs[j * d..(j + 1) * d].copy_from_slice(&rollout.obs[k * d..(k + 1) * d]);
+                    if let Some(&ahead) = idx.get(j + PREFETCH_ROWS) {
+                        prefetch(&rollout.obs[ahead * d..(ahead + 1) * d]);
+                    }
+                    copy_row(
+                        &mut c.obs[j * d..(j + 1) * d],
+                        &rollout.obs[k * d..(k + 1) * d],
+                    );
                     c.actions[j] = rollout.actions[k];
                     c.old_log_probs[j] = rollout.log_probs[k];
                     let adv = rollout.advantages[k];
@@ -194,6 +200,40 @@ impl<S: Send> MinibatchGradient<S> {
             losses.value_loss += c.value_loss;
         }
         losses
+    }
+}
+
+/// How many rows ahead the gather asks for an observation row's cache lines.
+const PREFETCH_ROWS: usize = 6;
+
+/// Asks the CPU to bring `row`'s cache lines into L1 (a hint; no effect on results).
+#[inline]
+fn prefetch(row: &[f32]) {
+    #[cfg(target_arch = "x86_64")]
+    for line in row.chunks(16) {
+        // SAFETY: a prefetch never faults and reads nothing the program sees; the address
+        // lies inside `row`.
+        unsafe {
+            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                line.as_ptr().cast(),
+            )
+        };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = row;
+}
+
+/// `dst = src` for one observation row, inlined: a `memcpy` call per 69-float row cost more
+/// than the copy (3.6 % of a training run's samples, `perf record`).
+#[inline]
+fn copy_row(dst: &mut [f32], src: &[f32]) {
+    let mut d = dst.chunks_exact_mut(8);
+    let mut s = src.chunks_exact(8);
+    for (a, b) in d.by_ref().zip(s.by_ref()) {
+        a.copy_from_slice(b);
+    }
+    for (a, &b) in d.into_remainder().iter_mut().zip(s.remainder()) {
+        *a = b;
     }
 }
 
