@@ -18,10 +18,9 @@
 
 use crate::error::ExperimentError;
 use crate::evaluation::{report_from_episodes, EvalReport};
-use crate::task_vec_env::TaskVecEnv;
 use cppo_env::batched::EpisodeStats;
 use cppo_env::config::TaskConfig;
-use cppo_env::env::{EnvError, TaskEnv};
+use cppo_env::env::{EnvError, TaskEnv, NUM_ACTIONS};
 use cppo_env::evaluate::EVAL_STREAM;
 use cppo_env::seeding::episode_seed;
 use cppo_ppo::Policy;
@@ -170,10 +169,8 @@ fn evaluate_policy_in_blocks(
     label: &str,
     block_episodes: usize,
 ) -> Result<EvalReport, ExperimentError> {
-    let env =
-        TaskVecEnv::new(task, 1).map_err(|e| ExperimentError::config("task", e.to_string()))?;
-    policy.check_env(&env)?;
     let template = task_env::<Infallible>(task).map_err(experiment_error)?;
+    policy.check_shape(template.obs_dim(), NUM_ACTIONS)?;
     // (vehicle count index, episode range) of every block, counts first.
     let blocks: Vec<(usize, Range<usize>)> = (0..vehicles.len())
         .flat_map(|c| {
@@ -215,6 +212,7 @@ fn experiment_error(e: BatchEvalError<Infallible>) -> ExperimentError {
 mod tests {
     use super::*;
     use crate::evaluation::{evaluate_with, PolicyDriver};
+    use crate::task_vec_env::TaskVecEnv;
 
     fn fresh_policy(task: &TaskConfig, seed: u64) -> Policy {
         let env = TaskVecEnv::new(task, 1).unwrap();

@@ -116,21 +116,25 @@ impl Policy {
     /// Checks that `env` has this policy's observation length and action count; the error
     /// names the checkpoint file (when loaded from one) and the mismatch.
     pub fn check_env<E: VecEnv + ?Sized>(&self, env: &E) -> Result<(), CheckpointError> {
+        self.check_shape(env.obs_dim(), env.num_actions())
+    }
+
+    /// [`Policy::check_env`] for an environment with observations of `obs_dim` and
+    /// `num_actions` actions.
+    pub fn check_shape(&self, obs_dim: usize, num_actions: usize) -> Result<(), CheckpointError> {
         let path = self
             .source
             .clone()
             .unwrap_or_else(|| PathBuf::from("<in-memory policy>"));
-        let reason = if env.obs_dim() != self.obs_dim() {
+        let reason = if obs_dim != self.obs_dim() {
             format!(
-                "observation length {} in the policy, {} in the environment",
+                "observation length {} in the policy, {obs_dim} in the environment",
                 self.obs_dim(),
-                env.obs_dim()
             )
-        } else if env.num_actions() != self.num_actions() {
+        } else if num_actions != self.num_actions() {
             format!(
-                "{} actions in the policy, {} in the environment",
+                "{} actions in the policy, {num_actions} in the environment",
                 self.num_actions(),
-                env.num_actions()
             )
         } else {
             return Ok(());
