@@ -46,9 +46,8 @@ fn env_error<E>(e: EnvError) -> BatchEvalError<E> {
     BatchEvalError::Experiment(ExperimentError::Env(e.to_string()))
 }
 
-fn task_env<E>(task: &TaskConfig) -> Result<TaskEnv, BatchEvalError<E>> {
-    TaskEnv::new(task.clone())
-        .map_err(|e| BatchEvalError::Experiment(ExperimentError::config("task", e.to_string())))
+fn task_env(task: &TaskConfig) -> Result<TaskEnv, ExperimentError> {
+    TaskEnv::new(task.clone()).map_err(|e| ExperimentError::config("task", e.to_string()))
 }
 
 /// Plays the episodes `episodes` (indices into the evaluation's stream `seed`) side by side
@@ -129,7 +128,7 @@ pub fn evaluate_batch_policy<E>(
     seed: u64,
     label: &str,
 ) -> Result<EvalReport, BatchEvalError<E>> {
-    let template = task_env(task)?;
+    let template = task_env(task).map_err(BatchEvalError::Experiment)?;
     let mut envs = Vec::new();
     let per_count = vehicles
         .iter()
@@ -169,7 +168,7 @@ fn evaluate_policy_in_blocks(
     label: &str,
     block_episodes: usize,
 ) -> Result<EvalReport, ExperimentError> {
-    let template = task_env::<Infallible>(task).map_err(experiment_error)?;
+    let template = task_env(task)?;
     policy.check_shape(template.obs_dim(), NUM_ACTIONS)?;
     // (vehicle count index, episode range) of every block, counts first.
     let blocks: Vec<(usize, Range<usize>)> = (0..vehicles.len())
