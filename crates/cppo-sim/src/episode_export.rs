@@ -45,7 +45,7 @@
 use crate::conformance::available_action_indices;
 use crate::envs::intersection::{highway_env_intersection_reward, IntersectionRewardParams};
 use crate::episode::{
-    ActionConfigRecord, ActionRecord, ConstantsRecord, EnvClockRecord, EpisodeConfig, EpisodeFile,
+    meta_action_names, ActionConfigRecord, ActionRecord, ConstantsRecord, EnvClockRecord, EpisodeConfig, EpisodeFile,
     FrameRecord, FrameVehicle, InitialState, LaneRef, ObservationConfigRecord, RewardComponents,
     RoadRecord, RouteRef, StepInfo, StepRecord, VehicleState, EPISODE_FORMAT,
 };
@@ -303,6 +303,8 @@ pub enum ExportError {
     NoEgo(u32),
     #[error("episode export: {0} called out of order")]
     Order(&'static str),
+    #[error("episode export: action {0} is not one of the config's meta-actions")]
+    Action(u32),
 }
 
 /// Builds an [`ExportedEpisode`] from a world and its frames (see the module docs).
@@ -424,9 +426,13 @@ impl EpisodeRecorder {
             .vehicle(self.ego_id)
             .ok_or(ExportError::NoEgo(self.ego_id))?;
         let available = available_action_indices(ego, &world.network, a.lateral, a.longitudinal);
+        let action_name = meta_action_names(a.lateral, a.longitudinal)
+            .get(action as usize)
+            .ok_or(ExportError::Action(action))?;
         self.step = Some(StepRecord {
             step: self.file.steps.len(),
             action,
+            action_name: Some(action_name.to_string()),
             available_actions: available,
             time: f64::NAN,
             reward: f64::NAN,

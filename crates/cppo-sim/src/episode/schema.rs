@@ -294,6 +294,10 @@ pub struct RewardComponents {
 pub struct StepRecord {
     pub step: usize,
     pub action: u32,
+    /// highway-env's name of `action` (`"IDLE"`, ...). Recordings and exports carry it;
+    /// files exported before it existed do not, so it may be missing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub action_name: Option<String>,
     /// `get_available_actions()` before the step.
     pub available_actions: Vec<u32>,
     /// env.time after the step (s).

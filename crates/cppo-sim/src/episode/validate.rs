@@ -149,6 +149,15 @@ impl EpisodeFile {
                     &format!("actions[{k}] = {}", self.actions[k]),
                 );
             }
+            if let Some(name) = &s.action_name {
+                let want = names[s.action as usize];
+                if name != want {
+                    return bad(
+                        &format!("steps[{k}].action_name"),
+                        &format!("{want:?}, the name of action {}", s.action),
+                    );
+                }
+            }
             if s.frames.len() != frames {
                 return bad(
                     &format!("steps[{k}].frames"),
