@@ -226,7 +226,8 @@ pub struct EgoConfig {
     /// writes it as `null`.
     #[serde(deserialize_with = "accel_or_unbounded")]
     pub max_accel_mps2: f64,
-    /// Steering bound of the ego (degrees). Default 45 (the paper).
+    /// Steering bound of the ego (degrees). Default 45 (the paper); highway-env's
+    /// MDPVehicle steers up to 60 (the `highway_env` preset).
     pub max_steering_deg: f64,
     /// Speeds (m/s) the FASTER / SLOWER meta-actions step through. Default [0, 4.5, 9]
     /// (highway-env's intersection).
@@ -248,6 +249,10 @@ impl Default for EgoConfig {
         }
     }
 }
+
+/// highway-env's `ControlledVehicle.MAX_STEERING_ANGLE` (`np.pi / 3`) in degrees:
+/// `60f64.to_radians()` is that double exactly.
+pub const HIGHWAY_ENV_MAX_STEERING_DEG: f64 = 60.0;
 
 /// A duration in seconds where `null` (JSON's spelling of infinity) means never.
 fn seconds_or_never<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
@@ -493,12 +498,14 @@ impl TaskConfig {
     /// highway-env's dynamics and behaviour on the CPPO scenario, exactly: every quirk of
     /// highway-env 1.12.1 on (`simulation.quirks = "highway_env_1_12"`), wrecks kept until
     /// the episode ends (`traffic.tow_crashed_after_s = inf`), the ego's acceleration
-    /// unbounded as highway-env's MDPVehicle (`ego.max_accel_mps2 = inf`) and highway-env's
+    /// unbounded and its steering bounded at 60° as highway-env's MDPVehicle
+    /// (`ego.max_accel_mps2 = inf`, `ego.max_steering_deg = 60`) and highway-env's
     /// intersection reward (`reward.kind = "highway_env"`). `configs/highway_env.toml`.
     pub fn highway_env() -> TaskConfig {
         let mut c = TaskConfig::highway_env_reward();
         c.simulation.quirks = Quirks::highway_env_1_12();
         c.ego.max_accel_mps2 = f64::INFINITY;
+        c.ego.max_steering_deg = HIGHWAY_ENV_MAX_STEERING_DEG;
         c
     }
 
@@ -756,6 +763,12 @@ mod tests {
         let c = TaskConfig::highway_env();
         assert_eq!(c.simulation.quirks, Quirks::highway_env_1_12());
         assert_eq!(c.ego.max_accel_mps2, f64::INFINITY);
+        // Regression: the preset once kept the task's 45° bound, and its episodes did not
+        // replay in highway-env (the ego's steering saturated earlier).
+        assert_eq!(
+            c.ego.max_steering_deg.to_radians(),
+            cppo_sim::vehicle::VehicleParams::HIGHWAY_ENV.max_steering_rad
+        );
         assert_eq!(c.traffic.tow_crashed_after_s, f64::INFINITY);
         assert_eq!(c.reward.kind, RewardKind::HighwayEnv);
         c.validate().unwrap();

@@ -51,8 +51,9 @@ pub const HIGHWAY_ENV_DIR: &str = "highway_env";
 ///
 /// Taken from the preset, because they make the world move as highway-env's does:
 /// `simulation.quirks` (every highway-env bug on: traffic, right of way, collisions),
-/// `traffic.tow_crashed_after_s = inf` (wrecks stay until the episode ends) and
-/// `ego.max_accel_mps2 = inf` (highway-env's MDPVehicle has no acceleration bound).
+/// `traffic.tow_crashed_after_s = inf` (wrecks stay until the episode ends),
+/// `ego.max_accel_mps2 = inf` (highway-env's MDPVehicle has no acceleration bound) and
+/// `ego.max_steering_deg = 60` (its steering bound, `np.pi / 3`).
 ///
 /// Kept from `task`: the observation, which the policy was trained on (its length and the
 /// meaning of every feature must stay those of training, or the policy cannot act); the
@@ -65,6 +66,7 @@ pub fn on_highway_env_dynamics(task: &TaskConfig) -> TaskConfig {
     t.simulation.quirks = he.simulation.quirks;
     t.traffic.tow_crashed_after_s = he.traffic.tow_crashed_after_s;
     t.ego.max_accel_mps2 = he.ego.max_accel_mps2;
+    t.ego.max_steering_deg = he.ego.max_steering_deg;
     t
 }
 
@@ -406,6 +408,7 @@ mod tests {
             assert_eq!(he.simulation.quirks, preset.simulation.quirks, "{name}");
             assert_eq!(he.traffic.tow_crashed_after_s, f64::INFINITY, "{name}");
             assert_eq!(he.ego.max_accel_mps2, f64::INFINITY, "{name}");
+            assert_eq!(he.ego.max_steering_deg, 60.0, "{name}");
             he.validate().unwrap();
         }
         // On CPPO's default task the result is the preset but for its reward.

@@ -29,6 +29,7 @@ fn cppo_highway_env_config_is_cppo_on_highway_env_dynamics() {
     );
     assert_eq!(cfg.task.traffic.tow_crashed_after_s, f64::INFINITY);
     assert_eq!(cfg.task.ego.max_accel_mps2, f64::INFINITY);
+    assert_eq!(cfg.task.ego.max_steering_deg, 60.0);
     assert_eq!(cfg.task.reward.kind, RewardKind::Cppo);
     // The resolved experiment.toml a run writes reads back as the same config.
     let resolved =
