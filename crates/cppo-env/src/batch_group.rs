@@ -5,8 +5,9 @@
 //! [`BatchedEnv`]: crate::batched::BatchedEnv
 //! [`BatchedEnv::groups_mut`]: crate::batched::BatchedEnv::groups_mut
 
-use crate::batched::{start_episode, EpisodeStats, Slot};
 use crate::env::{EnvError, StepInfo};
+use crate::episode_stats::EpisodeStats;
+use crate::slot::{start_episode, Slot};
 use rayon::prelude::*;
 
 /// The fewest envs of one task when a step is split over the rayon pool. A group's step

@@ -25,39 +25,14 @@ use crate::batch_group::check_actions;
 pub use crate::batch_group::BatchGroup;
 use crate::config::{ConfigError, TaskConfig};
 use crate::env::{EnvError, StepInfo, TaskEnv};
-use crate::outcome::Outcome;
+use crate::slot::{start_episode, SeedStream, Slot};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-// Episode seeds have their own home; re-exported under the paths callers have used.
+// Episode seeds and statistics have their own homes; re-exported under the paths callers
+// have used.
+pub use crate::episode_stats::EpisodeStats;
 pub use crate::seeding::{episode_seed, follow_on_seed};
-
-/// Where an env slot's episode seeds come from.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum SeedStream {
-    /// Episode k of env i is `episode_seed(run_seed, i, k)`.
-    Run,
-    /// Episode k is `follow_on_seed(seed, k)`.
-    Own(u64),
-}
-
-/// Statistics of one finished episode.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct EpisodeStats {
-    pub env_index: usize,
-    /// The seed the episode was reset with.
-    pub seed: u64,
-    /// Undiscounted sum of rewards.
-    pub episode_return: f64,
-    /// Decisions taken.
-    pub length: u32,
-    pub outcome: Outcome,
-    pub n_car: u32,
-    /// Surrounding vehicles at the start.
-    pub n_sv: u32,
-    /// Episode time at the end (s).
-    pub time_s: f64,
-}
 
 /// Resumable state of one env slot: which episode it is in and the actions taken so far
 /// (an episode is a pure function of its seed and actions, so this restores it exactly).
@@ -73,16 +48,6 @@ pub struct BatchState {
     pub run_seed: u64,
     pub vehicles_override: Option<u32>,
     pub slots: Vec<SlotState>,
-}
-
-/// One env of the batch with its episode bookkeeping.
-pub(crate) struct Slot {
-    pub(crate) env: TaskEnv,
-    pub(crate) stream: SeedStream,
-    pub(crate) episode: u64,
-    pub(crate) episode_return: f64,
-    pub(crate) n_sv: u32,
-    pub(crate) actions: Vec<u8>,
 }
 
 /// M task environments.
@@ -344,19 +309,6 @@ impl BatchedEnv {
         self.infos.fill(None);
         Ok(())
     }
-}
-
-pub(crate) fn start_episode(slot: &mut Slot, run_seed: u64, i: usize, obs: &mut [f32]) {
-    let seed = match slot.stream {
-        SeedStream::Run => episode_seed(run_seed, i as u64, slot.episode),
-        SeedStream::Own(seed) => follow_on_seed(seed, slot.episode),
-    };
-    slot.env
-        .reset(seed, obs)
-        .expect("buffers are sized by the batch");
-    slot.episode_return = 0.0;
-    slot.actions.clear();
-    slot.n_sv = slot.env.world().vehicles.len() as u32 - 1;
 }
 
 #[cfg(test)]

@@ -5,10 +5,11 @@
 //! from the training streams, which use env indices below 2^32. Episodes run in parallel;
 //! the results are collected in episode order, so they do not depend on the thread count.
 
-use crate::batched::{episode_seed, EpisodeStats};
 use crate::driver::Driver;
 use crate::env::{EnvError, TaskEnv};
+use crate::episode_stats::EpisodeStats;
 use crate::outcome::Outcome;
+use crate::seeding::episode_seed;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
