@@ -17,6 +17,7 @@ import json
 import resource
 import sys
 import time
+from importlib import metadata
 from typing import Any
 
 import gymnasium as gym
@@ -73,12 +74,34 @@ def vector_rate(num_envs: int, n_sv: int, decisions: int, threads: int) -> float
     return steps * num_envs / (time.perf_counter() - start)
 
 
-def highway_env_rate(steps: int) -> float | None:
-    """Agent steps per second of the real highway-env intersection-v0, if installed."""
+HIGHWAY_ENV_VERSION = "1.12.1"  # the version our simulator reproduces
+HIGHWAY_ENV_HINT = f"pip install highway-env=={HIGHWAY_ENV_VERSION}"
+
+
+def highway_env_problem(version=metadata.version) -> str | None:
+    """Why the highway-env row cannot run (None when it can): the comparison is with the one
+    version our simulator reproduces."""
+    try:
+        installed = version("highway-env")
+    except metadata.PackageNotFoundError:
+        return f"highway-env is not installed ({HIGHWAY_ENV_HINT})"
+    if installed != HIGHWAY_ENV_VERSION:
+        return (
+            f"highway-env {installed} is installed, the row needs {HIGHWAY_ENV_VERSION} "
+            f"({HIGHWAY_ENV_HINT})"
+        )
     try:
         import highway_env  # noqa: F401
-    except ImportError:
-        return None
+    except Exception as error:  # a broken install fails in many ways; say which
+        return f"highway-env does not import ({type(error).__name__}: {error}; {HIGHWAY_ENV_HINT})"
+    return None
+
+
+def highway_env_rate(steps: int) -> float:
+    """Agent steps per second of the real highway-env intersection-v0 (check
+    :func:`highway_env_problem` first)."""
+    import highway_env  # noqa: F401
+
     env = gym.make("intersection-v0")
     return single_env_rate(env.unwrapped, steps, env.action_space.n)
 
@@ -173,7 +196,10 @@ def run(decisions: int, stock_steps: int, highway_steps: int) -> list[dict[str, 
             agent_steps_per_s=round(stock_rate),
         )
     )
-    he = highway_env_rate(highway_steps)
+    problem = highway_env_problem()
+    if problem is not None:
+        print(f"note: the highway-env row is skipped: {problem}", file=sys.stderr)
+    he = None if problem is not None else highway_env_rate(highway_steps)
     rows.append(
         _row(
             scenario="intersection-v0",
@@ -182,7 +208,7 @@ def run(decisions: int, stock_steps: int, highway_steps: int) -> list[dict[str, 
             via="highway-env",
             agent_steps_per_s=None if he is None else round(he, 1),
             speedup_over_highway_env=None if he is None else round(stock_rate / he, 1),
-            note=None if he is not None else "highway-env is not installed",
+            note=problem,
         )
     )
     return rows

@@ -10,10 +10,38 @@ Needs the ``study`` extra: ``pip install "cppo[study]"`` (ray, rliable, matplotl
 
 from __future__ import annotations
 
-from cppo.study.runner import run
-from cppo.study.spec import RunSpec, StudyError, StudySpec, load_study, parse_study
+import sys
 
-__all__ = ["RunSpec", "StudyError", "StudySpec", "load_study", "parse_study", "report", "run"]
+from cppo.study.dependencies import StudyDependencyError, check_study_dependencies
+
+try:
+    check_study_dependencies()
+except StudyDependencyError as error:
+    # `python -m cppo.study` imports this package first: a one-line error, not a traceback.
+    if sys.argv[:1] == ["-m"]:
+        sys.stderr.write(f"error: {error}\n")
+        raise SystemExit(2) from None
+    raise
+
+from cppo.study.runner import run  # noqa: E402
+from cppo.study.spec import (  # noqa: E402
+    RunSpec,
+    StudyError,
+    StudySpec,
+    load_study,
+    parse_study,
+)
+
+__all__ = [
+    "RunSpec",
+    "StudyDependencyError",
+    "StudyError",
+    "StudySpec",
+    "load_study",
+    "parse_study",
+    "report",
+    "run",
+]
 
 
 def report(out: str) -> dict:
