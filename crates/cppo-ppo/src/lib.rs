@@ -32,6 +32,7 @@ pub mod config;
 pub mod error;
 pub mod evaluate;
 pub mod gradient;
+mod mat_ref;
 mod matmul;
 pub mod metrics;
 pub mod mlp;

@@ -1,54 +1,16 @@
 //! Single-threaded f32 matrix product, the only linear-algebra kernel the MLP needs.
 //!
-//! Matrices are described by a slice and (row stride, column stride) in elements, so a
-//! transposed operand costs nothing. The backend is `matrixmultiply` (default; measured as fast
-//! as `gemm` at minibatch 64 and faster at 512, see docs/PPO.md) or `gemm` (cargo feature
-//! `gemm`). Both run on the calling thread only (no `threading` / `rayon` features), so the
-//! trainer alone decides parallelism and results do not depend on any thread pool.
+//! Matrices are described by a slice and (row stride, column stride) in elements
+//! ([`MatRef`], `mat_ref.rs`), so a transposed operand costs nothing. The backend is
+//! `matrixmultiply` (default; measured as fast as `gemm` at minibatch 64 and faster at 512,
+//! see docs/PPO.md) or `gemm` (cargo feature `gemm`). Both run on the calling thread only (no
+//! `threading` / `rayon` features), so the trainer alone decides parallelism and results do
+//! not depend on any thread pool.
 //! Products with a dimension of at most [`SKINNY`] (the output layers and their gradients)
 //! bypass the backend for the loops of `skinny_matmul.rs`.
 
+use crate::mat_ref::MatRef;
 use crate::skinny_matmul::{self, SKINNY};
-
-/// A strided read-only view: element (i, j) is `data[i * row_stride + j * col_stride]`.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct MatRef<'a> {
-    pub data: &'a [f32],
-    pub row_stride: usize,
-    pub col_stride: usize,
-}
-
-impl<'a> MatRef<'a> {
-    /// Row-major `rows × cols` matrix.
-    pub fn row_major(data: &'a [f32], cols: usize) -> Self {
-        Self {
-            data,
-            row_stride: cols,
-            col_stride: 1,
-        }
-    }
-
-    /// The transpose of a row-major matrix with `cols` columns.
-    pub fn transposed(data: &'a [f32], cols: usize) -> Self {
-        Self {
-            data,
-            row_stride: 1,
-            col_stride: cols,
-        }
-    }
-
-    fn check(&self, rows: usize, cols: usize, what: &str) {
-        if rows == 0 || cols == 0 {
-            return;
-        }
-        let last = (rows - 1) * self.row_stride + (cols - 1) * self.col_stride;
-        assert!(
-            last < self.data.len(),
-            "matmul: operand {what} of {rows}x{cols} exceeds its buffer of {}",
-            self.data.len()
-        );
-    }
-}
 
 /// `c[m×n] = (accumulate ? c : 0) + a[m×k] · b[k×n]`, with `c` row-major (row stride `n`).
 ///

@@ -2,7 +2,8 @@
 //! and a flat parameter vector, laid out exactly as PyTorch's `nn.Sequential` of `nn.Linear`.
 
 use crate::activation::Activation;
-use crate::matmul::{matmul, MatRef};
+use crate::mat_ref::MatRef;
+use crate::matmul::matmul;
 use crate::orthogonal_init::orthogonal;
 use rand::Rng;
 

@@ -14,7 +14,7 @@
 // index loops say that more plainly than zipped iterators.
 #![allow(clippy::needless_range_loop)]
 
-use crate::matmul::MatRef;
+use crate::mat_ref::MatRef;
 
 /// The largest dimension handled here.
 pub(crate) const SKINNY: usize = 8;
