@@ -17,7 +17,7 @@
 //! [`evaluate_with`]: crate::evaluation::evaluate_with
 
 use crate::error::ExperimentError;
-use crate::evaluation::{report_from_episodes, EvalReport};
+use crate::eval_report::{report_from_episodes, EvalReport};
 use cppo_env::batched::EpisodeStats;
 use cppo_env::config::TaskConfig;
 use cppo_env::env::{EnvError, TaskEnv, NUM_ACTIONS};
@@ -159,7 +159,9 @@ pub fn evaluate_policy(
     )
 }
 
-fn evaluate_policy_in_blocks(
+/// [`evaluate_policy`] in blocks of `block_episodes` episodes (the report is the same for
+/// any block size).
+pub(crate) fn evaluate_policy_in_blocks(
     policy: &Policy,
     task: &TaskConfig,
     vehicles: &[u32],
@@ -208,12 +210,13 @@ fn experiment_error(e: BatchEvalError<Infallible>) -> ExperimentError {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
-    use crate::evaluation::{evaluate_with, PolicyDriver};
     use crate::task_vec_env::TaskVecEnv;
 
-    fn fresh_policy(task: &TaskConfig, seed: u64) -> Policy {
+    /// A freshly initialised policy for `task` (also used by `evaluation.rs`'s comparison of
+    /// both protocols).
+    pub(crate) fn fresh_policy(task: &TaskConfig, seed: u64) -> Policy {
         let env = TaskVecEnv::new(task, 1).unwrap();
         let cfg = cppo_ppo::PpoConfig {
             seed,
@@ -226,44 +229,6 @@ mod tests {
         )
         .unwrap();
         Policy::from_trainer(&trainer)
-    }
-
-    /// A fresh actor's logits lie within about 0.01 of each other, so a row whose bits
-    /// differed from its lone forward pass would soon pick another action.
-    #[test]
-    fn blocks_of_any_size_give_the_report_of_one_driver_per_episode() {
-        let task = TaskConfig::default();
-        for seed in [1, 2] {
-            let policy = fresh_policy(&task, seed);
-            let one_by_one = evaluate_with(
-                &task,
-                || PolicyDriver::new(policy.clone(), "p"),
-                &[0, 3],
-                23,
-                4,
-                "p",
-            )
-            .unwrap();
-            for block in [1, 4, EVAL_BLOCK_EPISODES, 23, 64] {
-                let blocked =
-                    evaluate_policy_in_blocks(&policy, &task, &[0, 3], 23, 4, "p", block).unwrap();
-                assert_eq!(blocked, one_by_one, "blocks of {block}, policy seed {seed}");
-            }
-            let mut batch_policy = policy.clone();
-            let batched = evaluate_batch_policy(
-                &task,
-                |obs, rows, actions| -> Result<(), ()> {
-                    batch_policy.greedy_actions(obs, rows, actions);
-                    Ok(())
-                },
-                &[0, 3],
-                23,
-                4,
-                "p",
-            )
-            .unwrap();
-            assert_eq!(batched, one_by_one, "policy seed {seed}");
-        }
     }
 
     #[test]

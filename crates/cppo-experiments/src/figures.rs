@@ -2,7 +2,7 @@
 //! number of surrounding vehicles (Fig. 4), drawn with `cppo-plot`.
 
 use crate::error::ExperimentError;
-use crate::evaluation::{csv_field, EvalRow};
+use crate::eval_report::{csv_field, EvalRow};
 use cppo_plot::{
     plot_curves, plot_rates, savgol_filter, CurveOptions, RateOptions, RateSeries, Series,
     ZoomPanel,

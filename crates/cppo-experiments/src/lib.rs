@@ -11,8 +11,9 @@
 //!   validation, checkpoints and bit-identical resume; [`run_dir`] (the run directory's
 //!   layout, state files and checkpoint swap), [`run_logs`] (the metrics CSVs) and
 //!   [`run_progress`] (a bar on a terminal, plain lines in logs);
-//! * [`evaluation`]: outcome rates with Wilson intervals per N_sv, as Markdown, CSV, JSON;
-//!   [`batch_evaluation`] plays a policy's episodes side by side with batched inference;
+//! * [`evaluation`]: the evaluation protocol (drivers, reserved seeds); [`eval_report`]: outcome
+//!   rates with Wilson intervals per N_sv, as Markdown, CSV, JSON; [`batch_evaluation`] plays a
+//!   policy's episodes side by side with batched inference;
 //! * [`reproduce`]: trains every method for K seeds, evaluates them and the rule-based
 //!   driver, and writes the report, figures and `results.json`.
 //!
@@ -22,6 +23,7 @@
 pub mod batch_evaluation;
 pub mod curriculum;
 pub mod error;
+pub mod eval_report;
 pub mod evaluation;
 pub mod experiment_config;
 pub mod figures;

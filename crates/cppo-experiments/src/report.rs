@@ -7,7 +7,7 @@
 
 use crate::curriculum::{StageConfig, StageEndReason};
 use crate::error::ExperimentError;
-use crate::evaluation::{EvalReport, EvalRow};
+use crate::eval_report::{EvalReport, EvalRow};
 use crate::experiment_config::{ExperimentConfig, StageClip};
 use crate::figures::{early_stages_zoom, thousands};
 use crate::method::Method;

@@ -24,9 +24,8 @@
 //! same output directory: finished runs are reused and unfinished ones resumed.
 
 use crate::error::ExperimentError;
-use crate::evaluation::{
-    evaluate_driver, policy_task_config, DriverSpec, EvalReport, EvalRow, EVAL_CSV_HEADER,
-};
+use crate::eval_report::{EvalReport, EvalRow, EVAL_CSV_HEADER};
+use crate::evaluation::{evaluate_driver, policy_task_config, DriverSpec};
 use crate::experiment_config::ExperimentConfig;
 use crate::figures::{
     curves_csv, read_csv_column, reward_series, write_reward_curves, write_success_rates,

@@ -3,7 +3,7 @@
 //! import each other.
 
 use crate::error::ExperimentError;
-use crate::evaluation::{EvalReport, EvalRow};
+use crate::eval_report::{EvalReport, EvalRow};
 use crate::experiment_config::ExperimentConfig;
 use crate::figures::read_csv_column;
 use crate::method::Method;

@@ -28,7 +28,7 @@
 //! `train_seconds` is the mean over seeds, `eval` pools the K evaluations (episodes = K·E) and
 //! `policy` is the first seed's final policy (every seed's is under `<method>/seed<k>/`).
 
-use crate::evaluation::{EvalReport, EvalRow};
+use crate::eval_report::{EvalReport, EvalRow};
 use cppo_env::evaluate::OutcomeSummary;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;

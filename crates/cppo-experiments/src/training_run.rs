@@ -326,7 +326,7 @@ fn validate(
         "validation",
     )?;
     let n = rep.rows.len() as f64;
-    let mean = |f: fn(&crate::evaluation::EvalRow) -> f64| rep.rows.iter().map(f).sum::<f64>() / n;
+    let mean = |f: fn(&crate::eval_report::EvalRow) -> f64| rep.rows.iter().map(f).sum::<f64>() / n;
     Ok(ValidationPoint {
         update: state.updates,
         global_step: trainer.counters().global_step,
