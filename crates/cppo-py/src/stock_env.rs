@@ -163,6 +163,20 @@ impl StockEnv {
         })
     }
 
+    /// highway-env's reward and info of the current state (what `reset`'s info reports):
+    /// the info dict of `step` with `reward`, `terminated` and `truncated` added.
+    fn last_info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let info = self
+            .env
+            .info()
+            .ok_or_else(|| PyRuntimeError::new_err("no episode: call reset first"))?;
+        let d = info_dict(py, &info)?;
+        d.set_item(intern!(py, "reward"), info.reward)?;
+        d.set_item(intern!(py, "terminated"), info.terminated)?;
+        d.set_item(intern!(py, "truncated"), info.truncated)?;
+        Ok(d)
+    }
+
     /// Re-create a recorded highway-env episode's initial state (the schema of the golden
     /// recordings), with the recording's config for this episode.
     fn reset_from_recording<'py>(

@@ -64,6 +64,12 @@ def _register() -> None:
             id="cppo/IntersectionStock-v0",
             entry_point="cppo.envs:IntersectionStockEnv",
         )
+    # highway-env's ids under our namespace, with highway-env's config dict (cppo.highway).
+    if "cppo/intersection-v0" not in _gym.registry:
+        _gym.register(
+            id="cppo/intersection-v0",
+            entry_point="cppo.highway.intersection:IntersectionEnv",
+        )
 
 
 _register()

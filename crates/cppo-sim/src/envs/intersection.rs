@@ -1238,30 +1238,9 @@ impl IntersectionEnv {
         }
         self.world.policy_step(Some(meta));
         self.write_observation(obs);
-        let Some(ego) = self.world.vehicle(self.ego_id) else {
+        let Some(info) = self.info() else {
             self.running = false;
             return Err(IntersectionEnvError::NotRunning);
-        };
-        let r = highway_env_intersection_reward(
-            &self.reward_params,
-            ego,
-            &self.world.network,
-            &self.world.params.quirks,
-        );
-        let time_s = self.world.clock.time_s;
-        let truncated = time_s >= self.episode.duration_s;
-        let info = IntersectionStepInfo {
-            reward: r.reward,
-            terminated: r.terminated,
-            truncated,
-            speed_mps: ego.speed,
-            crashed: r.crashed,
-            arrived: r.arrived,
-            collision_reward: r.components.collision_reward,
-            high_speed_reward: r.components.high_speed_reward,
-            arrived_reward: r.components.arrived_reward,
-            on_road_reward: r.components.on_road_reward,
-            time_s,
         };
         self.clear_vehicles();
         let spawn = SpawnArgs {
@@ -1276,6 +1255,32 @@ impl IntersectionEnv {
             self.running = false;
         }
         Ok(info)
+    }
+
+    /// highway-env's reward, flags and info of the current state (`None` without an ego):
+    /// what `step` returns, and what highway-env's `reset` reports in its info dict.
+    pub fn info(&self) -> Option<IntersectionStepInfo> {
+        let ego = self.world.vehicle(self.ego_id)?;
+        let r = highway_env_intersection_reward(
+            &self.reward_params,
+            ego,
+            &self.world.network,
+            &self.world.params.quirks,
+        );
+        let time_s = self.world.clock.time_s;
+        Some(IntersectionStepInfo {
+            reward: r.reward,
+            terminated: r.terminated,
+            truncated: time_s >= self.episode.duration_s,
+            speed_mps: ego.speed,
+            crashed: r.crashed,
+            arrived: r.arrived,
+            collision_reward: r.components.collision_reward,
+            high_speed_reward: r.components.high_speed_reward,
+            arrived_reward: r.components.arrived_reward,
+            on_road_reward: r.components.on_road_reward,
+            time_s,
+        })
     }
 
     /// `_clear_vehicles`: drop the non-ego vehicles that are leaving (exit lane, s ≥ 80 m)
