@@ -137,6 +137,19 @@ fn flags_out_of_range() {
         &["eval", "--policy", "rule", "--vehicles", "0,25"],
         &["--vehicles", "25"],
     );
+    // Regression: `render --vehicles 99` once drew 99 vehicles where simulate and eval stop.
+    assert_bad_input(
+        &[
+            "render",
+            "--policy",
+            "rule",
+            "--vehicles",
+            "99",
+            "--out",
+            "x.gif",
+        ],
+        &["--vehicles", "at most 24"],
+    );
     assert_bad_input(&["reproduce", "--seeds", "0"], &["--seeds", "at least 1"]);
     assert_bad_input(&["bench", "--decisions", "0"], &["--decisions"]);
     assert_bad_input(&["bench", "--repeats", "0"], &["--repeats"]);

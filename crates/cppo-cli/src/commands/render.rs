@@ -23,8 +23,8 @@ pub struct Args {
     /// Task config (TOML); for a policy, the task it was trained on is used by default.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Exact number of surrounding vehicles.
-    #[arg(long, value_name = "N")]
+    /// Exact number of surrounding vehicles (at most 24, as in `simulate` and `eval`).
+    #[arg(long, value_parser = crate::counts::parse_count, value_name = "N")]
     pub vehicles: Option<u32>,
     /// Episode seed.
     #[arg(long, default_value_t = 0, value_name = "S")]
