@@ -10,19 +10,22 @@
 //! success, then off-road, then time-out), the reward terms are computed, surrounding
 //! vehicles wrecked for `traffic.tow_crashed_after_s` are towed away, vehicles that left the
 //! map are removed and the observation is written.
+//!
+//! The world of a reset is built by `scenario_world.rs` from the scenario `spawn.rs` draws;
+//! crash times and the towing of wrecks are `wrecks.rs`'s.
 
 use crate::config::{ConfigError, Exit, LaneChoice, TaskConfig};
 use crate::observation::{Goal, ObservationBuilder, ObservationSpec, ObservedVehicle};
 use crate::outcome::Outcome;
 use crate::reward::{reward, RewardInputs, RewardTerms};
+use crate::scenario_world::{empty_world, node, place_scenario};
 use crate::spawn::{draw_scenario, Scenario};
-use cppo_sim::road::intersection::IntersectionGeometry;
-use cppo_sim::road::network::{LaneIndex, NodeId, RoadNetwork};
-use cppo_sim::road::regulation::RegulationParams;
-use cppo_sim::vehicle::controller::{plan_route_to, MetaAction};
+use crate::wrecks::{record_crashes, surrounding_crashes, tow_wrecks};
+use cppo_sim::road::network::{LaneIndex, NodeId};
+use cppo_sim::vehicle::controller::MetaAction;
 use cppo_sim::vehicle::kinematics::on_road;
-use cppo_sim::vehicle::{IdmParams, Vehicle, VehicleParams};
-use cppo_sim::world::{FrameReport, SimClock, SimParams, World};
+use cppo_sim::vehicle::Vehicle;
+use cppo_sim::world::{FrameReport, SimClock, World};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
@@ -35,8 +38,9 @@ pub const ACTION_NAMES: [&str; NUM_ACTIONS] =
 /// Distance along the goal exit lane at which the ego has arrived (m), highway-env's
 /// `exit_distance`.
 pub const SUCCESS_EXIT_DISTANCE_M: f64 = 25.0;
-/// Id of the ego in the world (surrounding vehicles are 1..=N_sv).
-pub const EGO_ID: u32 = 0;
+// The world's vehicle ids are set where the world is built; re-exported under the path
+// callers have used.
+pub use crate::scenario_world::EGO_ID;
 
 /// What one step reports besides the observation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -116,42 +120,11 @@ pub struct TaskEnv {
     seed: u64,
 }
 
-fn node(network: &RoadNetwork, name: &str) -> NodeId {
-    network
-        .node_id(name)
-        .unwrap_or_else(|| panic!("the intersection builder always creates node {name}"))
-}
-
 impl TaskEnv {
     /// A new environment; the config is validated.
     pub fn new(cfg: TaskConfig) -> Result<TaskEnv, ConfigError> {
         cfg.validate()?;
-        let geometry = IntersectionGeometry {
-            lanes_per_direction: cfg.scenario.lanes_per_direction,
-            ..IntersectionGeometry::default()
-        };
-        let network = geometry.build().map_err(|e| ConfigError::Invalid {
-            field: format!("scenario.{}", e.field),
-            expected: e.expected.to_string(),
-            got: e.value.clone(),
-        })?;
-        let box_half_size_m = geometry.right_turn_radius_m
-            + (cfg.scenario.lanes_per_direction as f64 - 0.5) * geometry.lane_width_m;
-        let params = SimParams {
-            simulation_frequency_hz: cfg.simulation.simulation_frequency_hz,
-            policy_frequency_hz: cfg.simulation.policy_frequency_hz,
-            regulation: RegulationParams {
-                yielding: cfg.traffic.yielding,
-                ..RegulationParams::default()
-            },
-            quirks: cfg.simulation.quirks,
-            ..SimParams::default()
-        };
-        let world = World::new(network, params).map_err(|e| ConfigError::Invalid {
-            field: "simulation".into(),
-            expected: "valid simulation parameters".into(),
-            got: e.to_string(),
-        })?;
+        let (world, box_half_size_m) = empty_world(&cfg)?;
         let observation =
             ObservationBuilder::new(&cfg.observation, cfg.scenario.lanes_per_direction);
         let goal_nodes = (node(&world.network, "il1"), node(&world.network, "o1"));
@@ -303,7 +276,8 @@ impl TaskEnv {
         if let Some(ego) = saved_ego {
             self.cfg.ego = ego;
         }
-        self.build_world();
+        (self.goal, self.goal_nodes) =
+            place_scenario(&mut self.world, &self.scenario, &self.cfg.ego);
         self.crash_time_s.clear();
         self.crash_time_s
             .resize(self.scenario.vehicles.len() + 1, f64::NAN);
@@ -312,72 +286,6 @@ impl TaskEnv {
         self.running = true;
         self.observe(obs);
         Ok(())
-    }
-
-    fn build_world(&mut self) {
-        let w = &mut self.world;
-        w.vehicles.clear();
-        w.clock = Default::default();
-        w.clear_traffic_state();
-        let net = &w.network;
-        for (k, spawn) in self.scenario.vehicles.iter().enumerate() {
-            let lane_index = net
-                .lane_index(
-                    &format!("o{}", spawn.arm),
-                    &format!("ir{}", spawn.arm),
-                    spawn.lane,
-                )
-                .expect("spawn lanes exist");
-            let lane = net.lane(lane_index);
-            let idm = IdmParams {
-                delta: spawn.delta,
-                ..IdmParams::INTERSECTION
-            };
-            let mut v = Vehicle::idm(
-                k as u32 + 1,
-                net,
-                lane.position(spawn.s_m, 0.0),
-                lane.heading_at(spawn.s_m),
-                spawn.speed_mps,
-                Some(spawn.speed_mps),
-                idm,
-            );
-            let exit = node(net, &format!("o{}", spawn.movement.exit_arm(spawn.arm)));
-            plan_route_to(&mut v, net, exit, None);
-            w.vehicles.push(v);
-        }
-        let ego = self
-            .scenario
-            .ego
-            .expect("draw_scenario always places the ego");
-        let lane_index = net
-            .lane_index("o0", "ir0", ego.lane)
-            .expect("south approach lanes exist");
-        let lane = net.lane(lane_index);
-        let params = VehicleParams {
-            max_steering_rad: self.cfg.ego.max_steering_deg.to_radians(),
-            max_accel_mps2: self.cfg.ego.max_accel_mps2,
-            ..VehicleParams::HIGHWAY_ENV
-        };
-        let mut v = Vehicle::ego(
-            EGO_ID,
-            net,
-            lane.position(ego.s_m, 0.0),
-            lane.heading_at(ego.s_m),
-            ego.speed_mps,
-            None,
-            &self.cfg.ego.target_speeds_mps,
-            params,
-        );
-        let arm = ego.goal.exit.arm();
-        self.goal_nodes = (
-            node(net, &format!("il{arm}")),
-            node(net, &format!("o{arm}")),
-        );
-        plan_route_to(&mut v, net, self.goal_nodes.1, Some(ego.goal.lane));
-        self.goal = ego.goal;
-        // highway-env appends the ego after the traffic; the order matters for collisions.
-        w.vehicles.push(v);
     }
 
     fn check_buffer(&self, obs: &[f32]) -> Result<(), EnvError> {
@@ -484,13 +392,7 @@ impl TaskEnv {
                 // time of each frame instead.
                 let k = (clock.env_steps - 1) % frames + 1;
                 let time_s = step_start_s + k as f64 * dt;
-                for v in vehicles.iter().filter(|v| v.crashed) {
-                    if let Some(t) = crash_time_s.get_mut(v.id as usize) {
-                        if t.is_nan() {
-                            *t = time_s;
-                        }
-                    }
-                }
+                record_crashes(crash_time_s, vehicles, time_s);
                 on_frame(vehicles, clock, report, time_s)
             });
         self.steps += 1;
@@ -523,7 +425,12 @@ impl TaskEnv {
         let ego_speed_mps = ego.speed;
         let terms = reward(&self.cfg.reward, &inputs);
         self.removed.clear();
-        self.tow_wrecks();
+        tow_wrecks(
+            &mut self.world,
+            &self.crash_time_s,
+            self.cfg.traffic.tow_crashed_after_s,
+            &mut self.removed,
+        );
         self.world.remove_leaving_vehicles(&mut self.removed);
         self.observe(obs);
         let truncated = outcome == Some(Outcome::Timeout);
@@ -545,44 +452,11 @@ impl TaskEnv {
         })
     }
 
-    /// Remove the surrounding vehicles that crashed at least `traffic.tow_crashed_after_s`
-    /// ago (the ego is never removed: its crash ends the episode).
-    fn tow_wrecks(&mut self) {
-        let after_s = self.cfg.traffic.tow_crashed_after_s;
-        if !after_s.is_finite() {
-            return;
-        }
-        // Frame times are sums of 1/15 s; the tolerance keeps "3 s after" from missing by an ulp.
-        let due_before_s = self.world.clock.time_s - after_s + 1e-9;
-        let crash_time_s = &self.crash_time_s;
-        let removed = &mut self.removed;
-        self.world.vehicles.retain(|v| {
-            let towed = v.id != EGO_ID
-                && crash_time_s
-                    .get(v.id as usize)
-                    .is_some_and(|&t| t <= due_before_s);
-            if towed {
-                removed.push(v.id);
-            }
-            !towed
-        });
-    }
-
     /// Surrounding vehicles of the current episode that crashed before the ego did (or while
     /// it has not): crashes of surrounding vehicles into each other (or into such a wreck),
     /// not into the ego, whose crash ends the episode in the frame it happens.
     pub fn surrounding_crashes(&self) -> usize {
-        let ego_s = self
-            .crash_time_s
-            .get(EGO_ID as usize)
-            .copied()
-            .filter(|t| !t.is_nan())
-            .unwrap_or(f64::INFINITY);
-        self.crash_time_s
-            .iter()
-            .enumerate()
-            .filter(|&(id, &t)| id != EGO_ID as usize && t < ego_s)
-            .count()
+        surrounding_crashes(&self.crash_time_s)
     }
 
     /// Vehicles removed at the end of the last step (towed wrecks, then vehicles that left
