@@ -1,6 +1,6 @@
 //! The checks several sections' validations share; each error names the field it was given.
 
-use super::ConfigError;
+use super::error::ConfigError;
 
 /// `[min, max]` with `lo <= min <= max <= hi`, both finite.
 pub(super) fn check_range(field: &str, r: [f64; 2], lo: f64, hi: f64) -> Result<(), ConfigError> {

@@ -1,7 +1,9 @@
 //! `[ego]`: the ego vehicle's start, goal and actuator limits.
 
 use super::checks::check_range;
-use super::{ConfigError, Exit, LaneChoice};
+use super::error::ConfigError;
+use super::exit::Exit;
+use super::lane_choice::LaneChoice;
 use serde::{Deserialize, Serialize};
 
 /// The ego vehicle: start, goal, actuator limits.

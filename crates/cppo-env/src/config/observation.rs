@@ -1,7 +1,7 @@
 //! `[observation]`: the state matrix and the features appended to it.
 
 use super::checks::check_positive;
-use super::ConfigError;
+use super::error::ConfigError;
 use serde::{Deserialize, Serialize};
 
 /// The observation (see `observation.rs` for the exact layout).

@@ -1,7 +1,7 @@
 //! `[reward]`: the reward design and the weights of its terms.
 
 use super::checks::{check_finite_nonneg, check_positive};
-use super::ConfigError;
+use super::error::ConfigError;
 use serde::{Deserialize, Serialize};
 
 /// Which reward design is used.

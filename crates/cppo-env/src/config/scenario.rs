@@ -1,6 +1,6 @@
 //! `[scenario]`: the road layout.
 
-use super::ConfigError;
+use super::error::ConfigError;
 use serde::{Deserialize, Serialize};
 
 /// Road layout.

@@ -1,6 +1,6 @@
 //! `[simulation]`: time stepping and highway-env's bugs in the simulated world.
 
-use super::ConfigError;
+use super::error::ConfigError;
 use cppo_sim::quirks::Quirks;
 use serde::{Deserialize, Serialize};
 

@@ -2,7 +2,8 @@
 //! start, how they give way to each other, when wrecks are towed.
 
 use super::checks::check_range;
-use super::{ConfigError, CountRange};
+use super::count_range::CountRange;
+use super::error::ConfigError;
 pub use cppo_sim::road::conflict_zone::YieldingRule;
 use serde::{Deserialize, Serialize};
 
