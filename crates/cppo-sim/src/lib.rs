@@ -15,6 +15,7 @@ pub mod envs;
 pub mod episode;
 pub mod episode_export;
 pub mod math;
+pub mod numpy_random;
 pub mod observation;
 pub mod quirks;
 pub mod road;
