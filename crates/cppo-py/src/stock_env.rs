@@ -8,6 +8,7 @@ use crate::frame::FrameDrawer;
 use cppo_sim::envs::intersection::{
     IntersectionConfig, IntersectionEnv, IntersectionEnvError, IntersectionStepInfo,
 };
+use cppo_sim::numpy_random::{Generator, Pcg64};
 use numpy::{PyArray1, PyArray3};
 use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::intern;
@@ -154,13 +155,44 @@ impl StockEnv {
         toml::to_string_pretty(self.env.config()).expect("the config serializes")
     }
 
-    /// Start an episode from `seed`; returns the first observation (flat).
-    fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray1<f32>>> {
+    /// Start an episode; returns the first observation (flat). With a seed (an integer in
+    /// [0, 2**128)), numpy's generator is seeded as Gymnasium seeds `np_random`, so the episode
+    /// is highway-env's `reset(seed=seed)`; with None the generator goes on.
+    #[pyo3(signature = (seed = None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u128>,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         guard(|| {
             self.obs.resize(self.env.obs_dim(), 0.0);
-            self.env.reset(seed, &mut self.obs).map_err(stock_error)?;
+            match seed {
+                Some(seed) => self.env.reset_entropy(seed, &mut self.obs),
+                None => self.env.reset_continue(&mut self.obs),
+            }
+            .map_err(stock_error)?;
             Ok(PyArray1::from_slice(py, &self.obs))
         })
+    }
+
+    /// The generator's state `(state, inc, has_uint32, uinteger)`: numpy's
+    /// `PCG64.state["state"]` and the 32-bit buffer, so that a rebuilt env goes on with it.
+    fn generator_state(&self) -> (u128, u128, bool, u32) {
+        let bits = self.env.generator().bit_generator();
+        (
+            bits.state(),
+            bits.inc(),
+            bits.buffered_u32().is_some(),
+            bits.uinteger(),
+        )
+    }
+
+    /// Restore a state from [`StockEnv::generator_state`].
+    fn set_generator_state(&mut self, state: (u128, u128, bool, u32)) {
+        let (s, inc, has_uint32, uinteger) = state;
+        self.env.set_generator(Generator::new(Pcg64::from_state(
+            s, inc, has_uint32, uinteger,
+        )));
     }
 
     /// highway-env's reward and info of the current state (what `reset`'s info reports):

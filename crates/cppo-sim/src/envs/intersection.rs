@@ -8,7 +8,8 @@
 //! **Reset** ([`IntersectionEnv::reset`], spec §6.2–6.4): the stock network (one lane per
 //! direction), then `_make_vehicles(initial_vehicle_count)`:
 //! 1. for t = 0 … n − 2 a spawn attempt at `longitudinal = linspace(0, 80, n)[t]`
-//!    (position and speed deviations 1, probability `spawn_probability`);
+//!    (position and speed deviations 1, probability 0.6: `_spawn_vehicle`'s own default,
+//!    not `config["spawn_probability"]`, which only the end-of-step spawns use);
 //! 2. 3 s of warm-up (3 × `simulation_frequency` frames, regulation on, no ego; the
 //!    regulated road's counter keeps them, env time and frames restart at 0);
 //! 3. the "challenger": a spawn at 60 with probability 1, straight on, position deviation
@@ -18,10 +19,8 @@
 //!    s = 60, speed = the lane's limit (10 m/s), so speed index 2 and target speed 9 with
 //!    [0, 4.5, 9]; route to `destination` (or to `"o" + integers(1, 4)` when it is `None`
 //!    or empty); appended after the traffic;
-//! 5. the vehicles whose centre is closer than 20 m to the ego are removed, **with
-//!    Python's remove-while-iterating semantics**: highway-env runs
-//!    `for v in road.vehicles: if …: road.vehicles.remove(v)`, so the vehicle right after
-//!    a removed one in the list is not examined (it stays even if it is close).
+//! 5. the vehicles whose centre is closer than 20 m to the ego are removed (highway-env
+//!    1.12.1 iterates over a copy of the list, so every close vehicle goes).
 //!
 //! A spawn (`_spawn_vehicle`, §6.4): `uniform() > p` → nothing; two distinct arms
 //! (r0, r1) (r1 = r0 + 2 mod 4 when straight on); an IDM vehicle on `o{r0} → ir{r0}` at
@@ -49,14 +48,13 @@
 //! spawn attempt `uniform()`, then (only if it passes) the two arms, the position normal,
 //! the speed normal, and (only if the 15 m test passes) `uniform(3.5, 4.5)`; for the ego
 //! `integers(1, 4)` (only without a destination) then `normal(1)`; one spawn attempt per
-//! step. The **distributions and the draw order follow highway-env, the generator is ours**:
-//! [`IntersectionEnv::reset`] seeds a [`Pcg64Mcg`] with `seed_from_u64(seed)`, not numpy's
-//! `PCG64(SeedSequence(seed))`, so a seed does not give highway-env's episode of the same
-//! seed. `uniform()` is (u64 ≫ 11)·2⁻⁵³ as numpy computes it, normals use the
-//! Box–Muller transform (two 64-bit draws each) instead of numpy's ziggurat, and bounded
-//! integers use `rand`'s uniform ranges. The draws are behind the [`IntersectionDraws`]
-//! trait: [`IntersectionEnv::reset_with_draws`] takes any source, e.g. numpy's values
-//! reconstructed from a recording (the tests rebuild the recorded resets that way).
+//! step. The generator is numpy's, ported bit for bit ([`crate::numpy_random`]): highway-env
+//! draws through Gymnasium's `np_random`, `Generator(PCG64(SeedSequence(seed)))`, so
+//! [`IntersectionEnv::reset`] with seed `s` plays highway-env's episode of `reset(seed=s)`,
+//! and [`IntersectionEnv::reset_continue`] (Gymnasium's `reset()` without a seed) goes on
+//! with the generator where the last episode left it, as highway-env does. The draws are
+//! behind the [`IntersectionDraws`] trait: [`IntersectionEnv::reset_with_draws`] takes any
+//! source, e.g. numpy's values reconstructed from a recording.
 //!
 //! After the first episodes `step` does not allocate: removed vehicles' route buffers are
 //! reused by later spawns and routes are looked up in a cache.
@@ -64,6 +62,7 @@
 use crate::episode::initial_world;
 use crate::episode::{meta_action_names, EpisodeConfig, EpisodeFile, RewardComponents};
 use crate::math::lmap;
+use crate::numpy_random::{Generator, SeedSequence};
 use crate::observation::{
     observe, Feature, KinematicsConfig, ObservationOrder, ObservationScratch,
     DEFAULT_PERCEPTION_DISTANCE_M,
@@ -75,8 +74,6 @@ use crate::vehicle::behavior::NeighbourSearch;
 use crate::vehicle::controller::MetaAction;
 use crate::vehicle::{kinematics, IdmParams, Vehicle, VehicleKind, VehicleParams};
 use crate::world::{has_arrived, is_leaving, SimClock, SimParams, World, ARRIVAL_EXIT_DISTANCE_M};
-use rand::{Rng, RngCore, SeedableRng};
-use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -87,6 +84,9 @@ pub const SPAWN_OFFSET_M: f64 = 5.0;
 pub const SPAWN_SPEED_MPS: f64 = 8.0;
 /// A spawn is discarded when another vehicle's centre is closer than this (m).
 pub const SPAWN_SPACING_M: f64 = 15.0;
+/// Probability of each initial spawn attempt: `_make_vehicles` calls `_spawn_vehicle`
+/// without `spawn_probability`, so its default 0.6 holds whatever the config says.
+pub const INITIAL_SPAWN_PROBABILITY: f64 = 0.6;
 /// Range of the initial spawn positions: `linspace(0, this, n)` (m).
 pub const INITIAL_SPAWN_SPAN_M: f64 = 80.0;
 /// Warm-up before the challenger and the ego (s).
@@ -229,7 +229,8 @@ pub struct IntersectionConfig {
     pub policy_frequency_hz: u32,
     /// `_make_vehicles(n)`: n − 1 spawn attempts before the warm-up. 10.
     pub initial_vehicle_count: u32,
-    /// Probability of each initial and end-of-step spawn attempt. 0.6.
+    /// Probability of each end-of-step spawn attempt (the initial ones always use 0.6, as
+    /// highway-env's `_make_vehicles` does). 0.6.
     pub spawn_probability: f64,
     /// The ego's exit node ("o0" … "o3"); `None` (or "") = `"o" + integers(1, 4)`. "o1".
     pub destination: Option<String>,
@@ -617,48 +618,31 @@ pub trait IntersectionDraws {
     fn integer_in(&mut self, low: u32, high: u32) -> u32;
 }
 
-/// 2⁻⁵³.
-const UNIT_53: f64 = 1.0 / (1u64 << 53) as f64;
-
-impl IntersectionDraws for Pcg64Mcg {
-    /// numpy's double: (u64 ≫ 11)·2⁻⁵³ (one 64-bit draw).
+/// numpy's own draws, as highway-env makes them through `np_random`.
+impl IntersectionDraws for Generator {
     fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * UNIT_53
+        self.random()
     }
 
-    /// low + (high − low)·uniform(), as numpy.
     fn uniform_in(&mut self, low: f64, high: f64) -> f64 {
-        low + (high - low) * self.uniform()
+        // numpy refuses only a non-finite range; the env's ranges are constants.
+        Generator::uniform(self, low, high).unwrap_or(low)
     }
 
-    /// Box–Muller: √(−2 ln(1 − u₁))·cos(2π u₂) (two 64-bit draws; always finite).
     fn standard_normal(&mut self) -> f64 {
-        let u1 = self.uniform();
-        let u2 = self.uniform();
-        (-2.0 * (1.0 - u1).ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        Generator::standard_normal(self)
     }
 
-    /// numpy's algorithm for `choice(4, 2, replace=False)`: Floyd's sampling (a ∈ [0, 2],
-    /// b ∈ [0, 3], b = 3 if b == a), then a shuffle of the pair.
     fn two_distinct_arms(&mut self) -> [u8; 2] {
-        let a: u8 = self.gen_range(0..=2);
-        let mut b: u8 = self.gen_range(0..=3);
-        if b == a {
-            b = 3;
-        }
-        if self.gen_range(0..=1u8) == 0 {
-            [b, a]
-        } else {
-            [a, b]
-        }
+        let mut arms = [0usize; 2];
+        self.choice_without_replacement_into(4, &mut arms)
+            .expect("2 of 4 is a valid choice");
+        [arms[0] as u8, arms[1] as u8]
     }
 
     fn integer_in(&mut self, low: u32, high: u32) -> u32 {
-        if high <= low {
-            low
-        } else {
-            self.gen_range(low..high)
-        }
+        self.integers(i64::from(low), i64::from(high))
+            .map_or(low, |v| v as u32)
     }
 }
 
@@ -871,10 +855,11 @@ fn spawn_vehicle(
 const OUTER_NODES: [&str; 4] = ["o0", "o1", "o2", "o3"];
 const ENTRY_NODES: [&str; 4] = ["ir0", "ir1", "ir2", "ir3"];
 
-/// Remove every vehicle closer than [`EGO_CLEARANCE_M`] to `vehicles[ego]`, as Python's
-/// `for v in road.vehicles: if …: road.vehicles.remove(v)` does: after a removal the
-/// vehicle that moves into the freed slot is skipped. The removed vehicles are appended to
-/// `removed`.
+/// Remove every vehicle closer than [`EGO_CLEARANCE_M`] to `vehicles[ego]`, keeping the
+/// order of the others. highway-env 1.12.1 iterates over a copy of the list
+/// (`for v in self.road.vehicles.copy(): ... self.road.vehicles.remove(v)`), so every close
+/// vehicle goes, also one right after another removed one. The removed vehicles are appended
+/// to `removed`.
 fn remove_near_ego(vehicles: &mut Vec<Vehicle>, ego_id: u32, removed: &mut Vec<Vehicle>) {
     let Some(ego_position) = vehicles.iter().find(|v| v.id == ego_id).map(|v| v.position) else {
         return;
@@ -884,9 +869,9 @@ fn remove_near_ego(vehicles: &mut Vec<Vehicle>, ego_id: u32, removed: &mut Vec<V
         let v = &vehicles[i];
         if v.id != ego_id && (v.position - ego_position).norm() < EGO_CLEARANCE_M {
             removed.push(vehicles.remove(i));
+        } else {
+            i += 1;
         }
-        // The list iterator moves on to the next index either way.
-        i += 1;
     }
 }
 
@@ -914,7 +899,8 @@ pub struct IntersectionEnv {
     world: World,
     /// Whether `world.network` is the stock network (a two-lane recording replaces it).
     world_is_stock: bool,
-    rng: Pcg64Mcg,
+    /// highway-env's `np_random`: every draw of a reset and of the end-of-step spawns.
+    rng: Generator,
     traffic: Traffic,
     obs_scratch: ObservationScratch,
     removed: Vec<u32>,
@@ -942,7 +928,7 @@ impl IntersectionEnv {
             stock_network,
             world,
             world_is_stock: true,
-            rng: Pcg64Mcg::seed_from_u64(0),
+            rng: Generator::from_seed(0),
             traffic,
             obs_scratch: ObservationScratch::with_capacity(PREALLOCATED_ROUTES),
             removed: Vec::with_capacity(PREALLOCATED_ROUTES),
@@ -950,6 +936,16 @@ impl IntersectionEnv {
             ego_id: 0,
             running: false,
         })
+    }
+
+    /// The generator every draw comes from (highway-env's `np_random`).
+    pub fn generator(&self) -> &Generator {
+        &self.rng
+    }
+
+    /// Replace the generator (e.g. to carry one env's stream on in a rebuilt env).
+    pub fn set_generator(&mut self, rng: Generator) {
+        self.rng = rng;
     }
 
     /// The config the environment was built with.
@@ -1040,10 +1036,29 @@ impl IntersectionEnv {
         self.world.clock = SimClock::default();
     }
 
-    /// Start an episode from `seed` (see the module docs for what is drawn).
+    /// Start an episode from `seed`: highway-env's `reset(seed=seed)`, the generator seeded
+    /// as Gymnasium seeds `np_random`.
     pub fn reset(&mut self, seed: u64, obs: &mut [f32]) -> Result<(), IntersectionEnvError> {
+        self.reset_entropy(u128::from(seed), obs)
+    }
+
+    /// [`IntersectionEnv::reset`] for any seed numpy's `SeedSequence` takes up to 2¹²⁸ (the
+    /// 128-bit entropy Gymnasium draws from the OS when no seed is given).
+    pub fn reset_entropy(
+        &mut self,
+        seed: u128,
+        obs: &mut [f32],
+    ) -> Result<(), IntersectionEnvError> {
         Self::check_buffer(obs, self.cfg.observation.len())?;
-        let mut rng = Pcg64Mcg::seed_from_u64(seed);
+        self.rng = Generator::from_seed_sequence(&SeedSequence::new(seed));
+        self.reset_continue(obs)
+    }
+
+    /// Start an episode without reseeding: highway-env's `reset()` after an earlier seeded
+    /// one, the generator going on where the last episode left it (seed 0 before any).
+    pub fn reset_continue(&mut self, obs: &mut [f32]) -> Result<(), IntersectionEnvError> {
+        Self::check_buffer(obs, self.cfg.observation.len())?;
+        let mut rng = std::mem::replace(&mut self.rng, Generator::from_seed(0));
         self.reset_inner(&mut rng, obs);
         self.rng = rng;
         Ok(())
@@ -1084,7 +1099,7 @@ impl IntersectionEnv {
     /// `_make_vehicles(initial_vehicle_count)` (spec §6.3).
     fn make_vehicles(&mut self, draws: &mut dyn IntersectionDraws) {
         let n = self.episode.initial_vehicle_count;
-        let p = self.episode.spawn_probability;
+        let p = INITIAL_SPAWN_PROBABILITY;
         if n >= 2 {
             // numpy's linspace(0, 80, n)[t] = t · (80 / (n − 1)) + 0.
             let step = INITIAL_SPAWN_SPAN_M / f64::from(n - 1);
@@ -1194,7 +1209,9 @@ impl IntersectionEnv {
             .map(|v| v.id.saturating_add(1))
             .max()
             .unwrap_or(0);
-        self.rng = Pcg64Mcg::seed_from_u64(file.env_seed.unwrap_or(0) as u64);
+        // The generator as `reset(seed=env_seed)` seeds it; where highway-env's reset left
+        // it is not recorded, so later spawns draw other numbers than the recording's env.
+        self.rng = Generator::from_seed(file.env_seed.unwrap_or(0) as u64);
         self.running = true;
         self.write_observation(obs);
         Ok(())
@@ -1673,6 +1690,29 @@ mod tests {
         assert!(e.step(1, &mut obs).is_ok());
     }
 
+    /// Regression: the initial spawns once used `config.spawn_probability`; highway-env's
+    /// `_make_vehicles` calls `_spawn_vehicle` with its default 0.6 (seen as different resets
+    /// from highway-env's with `spawn_probability = 0.9`).
+    #[test]
+    fn initial_spawns_ignore_spawn_probability() {
+        let counts = |p: f64| -> Vec<usize> {
+            let (mut e, mut obs) = env(IntersectionConfig {
+                spawn_probability: p,
+                ..Default::default()
+            });
+            (0..20)
+                .map(|seed| {
+                    e.reset(seed, &mut obs).unwrap();
+                    e.world().vehicles.len()
+                })
+                .collect()
+        };
+        let default = counts(0.6);
+        assert_eq!(counts(0.0), default);
+        assert_eq!(counts(1.0), default);
+        assert!(default.iter().all(|&n| n > 1), "{default:?}");
+    }
+
     #[test]
     fn truncated_after_13_steps_then_not_running() {
         let (mut e, mut obs) = env(IntersectionConfig {
@@ -1843,8 +1883,11 @@ mod tests {
         assert!(dist(v.position, world.vehicles[1].position) >= 15.0);
     }
 
+    /// Regression: the port once skipped the vehicle after a removed one (Python's
+    /// remove-while-iterating), but highway-env 1.12.1 iterates over a copy; seeds 28, 33,
+    /// 39, 45 and 49 of intersection-v0 kept a vehicle 5 m ahead of the ego.
     #[test]
-    fn clean_up_near_the_ego_skips_like_python() {
+    fn clean_up_near_the_ego_removes_every_close_vehicle() {
         let net = RoadNetwork::intersection(1);
         let lane = net.lane(net.lane_index("o0", "ir0", 0).unwrap());
         let at = |id, s: f64| {
@@ -1860,8 +1903,8 @@ mod tests {
         };
         let mut ego = at(9, 60.0);
         ego.kind = VehicleKind::Mdp;
-        // 1 and 2 are both close and adjacent in the list: 2 slides into 1's slot and is
-        // not examined. 4 is close too, after a far one: removed.
+        // 1 and 2 are both close and adjacent in the list: both go. 4 is close too, after a
+        // far one: removed.
         let mut vehicles = vec![
             at(0, 0.0),
             at(1, 50.0),
@@ -1873,9 +1916,9 @@ mod tests {
         let mut removed = Vec::new();
         remove_near_ego(&mut vehicles, 9, &mut removed);
         let ids: Vec<u32> = vehicles.iter().map(|v| v.id).collect();
-        assert_eq!(ids, vec![0, 2, 3, 9]);
+        assert_eq!(ids, vec![0, 3, 9]);
         let gone: Vec<u32> = removed.iter().map(|v| v.id).collect();
-        assert_eq!(gone, vec![1, 4]);
+        assert_eq!(gone, vec![1, 2, 4]);
     }
 
     #[test]
