@@ -155,9 +155,11 @@ class IntersectionStockEnv(_RustEnv):
     highway-env's dynamics (every bug switch of ``quirks.rs`` on; ``{"quirks": "none"}``
     for the corrected simulator).
 
-    The draws follow highway-env's distributions and order but come from cppo's generator,
-    not NumPy's: the same seed does not give highway-env's episode. To re-create a recorded
-    highway-env episode use :meth:`reset_from_recording`.
+    The draws come from numpy's generator, ported to Rust bit for bit, seeded as Gymnasium
+    seeds ``np_random``: ``reset(seed=s)`` plays highway-env's episode of ``reset(seed=s)``, and
+    a later ``reset()`` goes on with the same generator. To re-create a recorded highway-env
+    episode from its state use :meth:`reset_from_recording`. ``cppo/intersection-v0`` is the
+    same env with highway-env's config dict instead of these typed keys.
 
     Args:
         config: a dict of intersection-v0 keys (``duration_s``, ``spawn_probability``,
@@ -184,11 +186,14 @@ class IntersectionStockEnv(_RustEnv):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        from cppo.highway.intersection import check_highway_seed, core_reset
+
         if options:
             raise ValueError(f"reset options: intersection-v0 takes none, got {sorted(options)}")
-        episode_seed = self._next_episode_seed(seed)
-        obs = self._core.reset(episode_seed).reshape(self._shape)
-        return obs, {"seed": episode_seed}
+        seed = check_highway_seed(seed)
+        gym.Env.reset(self, seed=seed)
+        obs = core_reset(self, seed).reshape(self._shape)
+        return obs, {}
 
     def reset_from_recording(self, path: str) -> np.ndarray:
         """Re-create the initial state of a recorded highway-env episode (the JSON schema of

@@ -258,8 +258,9 @@ def observation_config(entry: Any) -> dict[str, Any]:
         "observe_intentions": _bool(obs, "observe_intentions", "observation.observe_intentions"),
         # include_obstacles: the intersection has no obstacles, so either value observes the same.
     }
-    if ranges:  # None or {}: highway-env's ranges (TOML, the core's format, has no null)
-        core["features_range"] = ranges
+    # {}: highway-env's own ranges (x ±5·MAX_SPEED, y ±4 m per side lane, vx, vy ±2·MAX_SPEED);
+    # the core's format, TOML, has no null.
+    core["features_range"] = ranges or {}
     return core
 
 

@@ -13,8 +13,34 @@ import numpy as np
 from gymnasium import spaces
 
 from cppo import _core
-from cppo.envs import check_seed
 from cppo.highway import config as he_config
+
+
+def check_highway_seed(seed: Any) -> int | None:
+    """A reset seed: None or an integer in [0, 2**128) (numpy's SeedSequence takes any
+    non-negative integer; the core takes 128 bits, as much entropy as Gymnasium draws)."""
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise TypeError(f"seed: expected an integer or None, got {seed!r}")
+    if not 0 <= int(seed) < 2**128:
+        raise ValueError(f"seed: expected an integer in [0, 2**128), got {seed}")
+    return int(seed)
+
+
+def core_reset(env: gym.Env, seed: int | None) -> np.ndarray:
+    """Reset ``env._core`` as highway-env resets: its generator is Gymnasium's ``np_random``
+    (``Generator(PCG64(SeedSequence(seed)))``), seeded by ``reset(seed=s)``, drawn from the OS
+    by the first ``reset()`` without one (the entropy Gymnasium drew for ``env.np_random``),
+    and going on from episode to episode otherwise. Call after ``gym.Env.reset(seed=seed)``."""
+    if seed is None and getattr(env, "_core_seeded", False):
+        return env._core.reset(None)
+    if seed is None:
+        seed = env.np_random_seed
+        if seed is None or seed < 0:  # np_random was set by hand: fresh entropy
+            seed = int(np.random.SeedSequence().entropy)
+    env._core_seeded = True
+    return env._core.reset(seed)
 
 
 class IntersectionEnv(gym.Env):
@@ -61,7 +87,10 @@ class IntersectionEnv(gym.Env):
         """(Re)build the core when the config changed since the last build, then the spaces."""
         core_config = he_config.to_core_config(self.config, self._quirks)
         if core_config != self._built:
+            previous = getattr(self, "_core", None)
             self._core = _core.StockEnv(core_config)
+            if previous is not None:  # highway-env's np_random outlives a configure()
+                self._core.set_generator_state(previous.generator_state())
             self._built = core_config
         self._frame = he_config.frame_size(self.config)
         # highway-env's update_metadata: two frames per decision played back in real time.
@@ -76,7 +105,7 @@ class IntersectionEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        seed = check_seed(seed)
+        seed = check_highway_seed(seed)
         super().reset(seed=seed)
         options = dict(options or {})
         if "config" in options:
@@ -84,10 +113,7 @@ class IntersectionEnv(gym.Env):
         if options:
             raise ValueError(f"reset options: expected only 'config', got {sorted(options)}")
         self._define_spaces()
-        # One episode seed drawn from Gymnasium's np_random: reset(seed=s) is reproducible
-        # and a later reset() continues the stream.
-        episode_seed = int(self.np_random.integers(0, 2**63))
-        obs = self._core.reset(episode_seed).reshape(self._shape)
+        obs = core_reset(self, seed).reshape(self._shape)
         info = self._info(self._core.last_info(), action=int(self.action_space.sample()))
         return obs, info
 

@@ -1,0 +1,169 @@
+"""Step seeded random-action episodes of highway-env 1.12.1's `intersection-v0` and of
+`cppo/intersection-v0` side by side, from the same seeds and the same actions, and count the
+episodes that are identical within the golden README's tolerances.
+
+    python tools/highway_env/side_by_side.py --episodes 1000 --first-seed 5000 [--config JSON]
+
+prints one line per episode that differs (its first difference, and whether highway-env itself
+is that sensitive there) and a summary line, and exits 1 when an episode differs that is not
+chaotic. Used by `crates/cppo-py/tests/test_highway_side_by_side.py`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+import numpy as np
+
+OBS_TOL_NORMALIZED = 1e-6
+OBS_TOL_RAW_ABS = 1e-5
+OBS_TOL_RAW_REL = 1e-6
+REWARD_TOL = 1e-9
+SPEED_TOL = 1e-7
+
+
+SENSITIVITY_PERTURBATION = 1e-12
+
+
+@dataclass
+class EpisodeComparison:
+    seed: int
+    steps: int = 0
+    differences: list[str] = field(default_factory=list)
+    # highway-env against itself with every initial position scaled by 1 + 1e-12, up to the
+    # step that differed: its largest observation difference (measured only on a difference).
+    sensitivity: float | None = None
+
+    @property
+    def identical(self) -> bool:
+        return not self.differences
+
+    @property
+    def chaotic(self) -> bool:
+        """highway-env itself moves past the tolerance under a 1e-12 perturbation by then (a
+        vehicle near a stop, as the golden README describes): not a logic difference."""
+        return self.sensitivity is not None and self.sensitivity > OBS_TOL_NORMALIZED
+
+
+def _obs_close(ours: np.ndarray, theirs: np.ndarray, normalized: bool) -> bool:
+    if ours.shape != theirs.shape:
+        return False
+    if normalized:
+        return bool(np.all(np.abs(ours - theirs) <= OBS_TOL_NORMALIZED))
+    tol = np.maximum(OBS_TOL_RAW_ABS, OBS_TOL_RAW_REL * np.abs(theirs))
+    return bool(np.all(np.abs(ours - theirs) <= tol))
+
+
+def _compare_info(ours: dict, theirs: dict, where: str, out: list[str]) -> None:
+    if abs(float(ours["speed"]) - float(theirs["speed"])) > SPEED_TOL:
+        out.append(f"{where}: info.speed {ours['speed']!r} vs {theirs['speed']!r}")
+    if bool(ours["crashed"]) != bool(theirs["crashed"]):
+        out.append(f"{where}: info.crashed {ours['crashed']} vs {theirs['crashed']}")
+    for name, value in theirs["rewards"].items():
+        if abs(float(ours["rewards"][name]) - float(value)) > REWARD_TOL:
+            out.append(f"{where}: info.rewards.{name} {ours['rewards'][name]!r} vs {value!r}")
+    for name in ("agents_rewards", "agents_terminated"):
+        if not np.allclose(np.asarray(ours[name], float), np.asarray(theirs[name], float), 0, 1e-9):
+            out.append(f"{where}: info.{name} {ours[name]} vs {theirs[name]}")
+
+
+def compare_episode(config: dict | None, seed: int, action_seed: int) -> EpisodeComparison:
+    """One episode of each env from `reset(seed=seed)`, with uniform random actions from
+    `numpy.random.default_rng(action_seed)`."""
+    import highway_env  # noqa: F401
+
+    import cppo  # noqa: F401  (registers cppo/intersection-v0)
+
+    theirs = gym.make("intersection-v0", config=config).unwrapped
+    ours = gym.make("cppo/intersection-v0", config=config).unwrapped
+    result = EpisodeComparison(seed=seed)
+    normalized = bool(ours.config["observation"].get("normalize", True))
+    obs_t, info_t = theirs.reset(seed=seed)
+    obs_o, info_o = ours.reset(seed=seed)
+    if not _obs_close(np.asarray(obs_o), np.asarray(obs_t), normalized):
+        result.differences.append("reset: observation")
+        return result
+    info_t = {**info_t, "action": None}
+    _compare_info({**info_o, "action": None}, info_t, "reset", result.differences)
+    actions = np.random.default_rng(action_seed)
+    n = theirs.action_space.n
+    done = False
+    played: list[int] = []
+    trace = [np.asarray(obs_t, float)]
+    while not done and not result.differences:
+        action = int(actions.integers(n))
+        played.append(action)
+        obs_t, r_t, term_t, trunc_t, info_t = theirs.step(action)
+        obs_o, r_o, term_o, trunc_o, info_o = ours.step(action)
+        where = f"step {result.steps}"
+        result.steps += 1
+        if not _obs_close(np.asarray(obs_o), np.asarray(obs_t), normalized):
+            worst = float(np.max(np.abs(np.asarray(obs_o, float) - np.asarray(obs_t, float))))
+            result.differences.append(f"{where}: observation (max difference {worst:.3g})")
+        if abs(float(r_o) - float(r_t)) > REWARD_TOL:
+            result.differences.append(f"{where}: reward {r_o!r} vs {r_t!r}")
+        if (bool(term_o), bool(trunc_o)) != (bool(term_t), bool(trunc_t)):
+            result.differences.append(
+                f"{where}: terminated/truncated {term_o}/{trunc_o} vs {term_t}/{trunc_t}"
+            )
+        if info_o["action"] != info_t["action"]:
+            result.differences.append(f"{where}: info.action {info_o['action']}")
+        _compare_info(info_o, info_t, where, result.differences)
+        trace.append(np.asarray(obs_t, float))
+        done = bool(term_t or trunc_t)
+    theirs.close()
+    if result.differences and result.steps > 0:
+        result.sensitivity = highway_env_sensitivity(config, seed, played, trace)
+    return result
+
+
+def highway_env_sensitivity(config, seed: int, actions: list[int], trace: list) -> float:
+    """The largest observation difference between highway-env's episode (`trace`) and the
+    same episode with every initial position scaled by 1 + 1e-12."""
+    env = gym.make("intersection-v0", config=config).unwrapped
+    env.reset(seed=seed)
+    for v in env.road.vehicles:
+        v.position = v.position * (1.0 + SENSITIVITY_PERTURBATION)
+    worst = 0.0
+    for action, want in zip(actions, trace[1:]):
+        obs, *_ = env.step(action)
+        worst = max(worst, float(np.max(np.abs(np.asarray(obs, float) - want))))
+    env.close()
+    return worst
+
+
+def compare_many(config: dict | None, seeds: range) -> list[EpisodeComparison]:
+    return [compare_episode(config, s, action_seed=10_000_000 + s) for s in seeds]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--config", type=json.loads, default=None, help="a config dict (JSON)")
+    args = parser.parse_args(argv)
+    results = compare_many(args.config, range(args.first_seed, args.first_seed + args.episodes))
+    for r in results:
+        if not r.identical:
+            print(f"{'chaotic' if r.chaotic else 'DIFFERENT'} seed {r.seed}: {r.differences[0]}")
+    print(summary(results, args.config))
+    return 0 if all(r.identical or r.chaotic for r in results) else 1
+
+
+def summary(results: list[EpisodeComparison], config) -> str:
+    same = sum(r.identical for r in results)
+    chaotic = sum(r.chaotic for r in results)
+    steps = sum(r.steps for r in results)
+    return (
+        f"{same} of {len(results)} episodes identical to highway-env 1.12.1's, {chaotic} "
+        f"chaotic (highway-env diverges from itself under a 1e-12 perturbation), "
+        f"{len(results) - same - chaotic} different ({steps} steps; config {json.dumps(config)})"
+    )
+
+
+if __name__ == "__main__":
+    sys.exit(main())
