@@ -1,0 +1,189 @@
+"""Regenerate every figure of README.md, in one run, and stamp it with the commit and the date.
+
+    python tools/readme_figures.py            # measure, then rewrite README.md's figure blocks
+    python tools/readme_figures.py --dry-run  # measure and print the blocks only
+    python tools/readme_figures.py --reproduction DIR  # reuse `cppo reproduce --out DIR`
+
+It measures:
+* speed: `python -m cppo.bench` (our steps per second from Python beside highway-env 1.12.1's
+  own, same scenario; needs `pip install ./crates/cppo-py highway-env==1.12.1`);
+* results: `cppo reproduce --out DIR` (the default reproduction: one seed per method, a few
+  minutes on 2 cores), whose report.md holds Tables II and III beside the paper's; the README
+  shows Table III and the training times.
+
+README.md holds each block between `<!-- figures:NAME -->` and `<!-- /figures:NAME -->`; text
+outside the blocks is left as it is. Needs the release binary (`cargo build --release -p
+cppo-cli`, or `CPPO_BIN`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+README = REPO / "README.md"
+BLOCK = re.compile(
+    r"(<!-- figures:(?P<name>[a-z_]+) -->\n)(?P<body>.*?)(<!-- /figures:(?P=name) -->)", re.S
+)
+
+
+def cppo_bin() -> str:
+    return os.environ.get("CPPO_BIN", str(REPO / "target" / "release" / "cppo"))
+
+
+def stamp() -> str:
+    commit = subprocess.run(
+        ["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    # Uncommitted changes to what is measured (the docs, this README included, are not).
+    dirty = subprocess.run(
+        ["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=no", "--", "."]
+        + [":(exclude)README.md", ":(exclude)docs"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    return f"commit `{commit}`{' (with uncommitted changes)' if dirty else ''}, {when}"
+
+
+def measure_speed() -> list[dict]:
+    out = subprocess.run(
+        [sys.executable, "-m", "cppo.bench"], capture_output=True, text=True, check=True
+    )
+    return [json.loads(line) for line in out.stdout.splitlines() if line.startswith("{")]
+
+
+def _k(rate: float) -> str:
+    return f"{rate / 1000:,.1f} k" if rate >= 1000 else f"{rate:,.1f}"
+
+
+def speed_block(rows: list[dict], when: str) -> str:
+    """Our Python steps per second, and highway-env's on the same scenario."""
+    he = next(r for r in rows if r["via"] == "highway-env")
+    ours = next(r for r in rows if r["scenario"] == "intersection-v0" and r["via"] == "python")
+    lines = [
+        "| what (agent steps/s from Python, 1 thread unless said) | steps/s |",
+        "|---|---:|",
+    ]
+    for r in rows:
+        rate = r.get("agent_steps_per_s")
+        if rate is None or r["via"] not in ("python", "python-VectorEnv"):
+            continue
+        if r["scenario"] == "intersection-v0":
+            what = "highway-env's intersection-v0 scenario, ours (`cppo/IntersectionStock-v0`)"
+        elif r["via"] == "python-VectorEnv":
+            plural = "s" if r["threads"] > 1 else ""
+            what = f"the CPPO task, `VectorEnv` of 16, N_sv = {r['vehicles']}, "
+            what += f"{r['threads']} thread{plural}"
+        else:
+            what = f"the CPPO task (`cppo/Intersection-v0`), N_sv = {r['vehicles']}"
+        lines.append(f"| {what} | {_k(rate)} |")
+    if he["agent_steps_per_s"] is None:
+        lines.append(f"| highway-env 1.12.1 itself | not measured: {he['note']} |")
+        ratio = "(highway-env not measured)"
+    else:
+        factor = ours["agent_steps_per_s"] / he["agent_steps_per_s"]
+        lines.append(
+            f"| the same scenario in highway-env 1.12.1 itself | {_k(he['agent_steps_per_s'])} |"
+        )
+        ratio = f"**{factor:,.0f} ×** highway-env's steps per second on its own scenario"
+    lines += ["", f"Ours: {ratio}. `python -m cppo.bench`, {when}."]
+    return "\n".join(lines)
+
+
+def reproduce(out: Path) -> Path:
+    subprocess.run([cppo_bin(), "reproduce", "--out", str(out)], check=True)
+    return out
+
+
+def report_table(report: str, heading: str) -> str:
+    """The first Markdown table under `## heading` of report.md."""
+    at = report.index(f"## {heading}")
+    rows = []
+    for line in report[at:].splitlines()[1:]:
+        if line.startswith("|"):
+            rows.append(line)
+        elif rows:
+            break
+    return "\n".join(rows)
+
+
+def training_times(table2: str) -> str:
+    """One line from report.md's Table II: each method's training time beside the paper's."""
+    parts = []
+    for row in table2.splitlines()[2:]:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        method, seconds, paper = cells[0], float(cells[2]), cells[-1]
+        parts.append(f"{method} {seconds:.0f} s (paper {paper})")
+    return "Training time: " + "; ".join(parts) + "."
+
+
+def results_block(reproduction: Path, when: str) -> str:
+    report = (reproduction / "report.md").read_text()
+    table3 = report_table(report, "Table III: outcome rates")
+    table2 = report_table(report, "Table II: training time")
+    return "\n".join(
+        [
+            "Outcome rates over 200 held-out episodes per N_sv (ours / the paper's, %):",
+            "",
+            table3,
+            "",
+            training_times(table2),
+            f"`cppo reproduce` (one training seed per method, 2 cores), {when}.",
+        ]
+    )
+
+
+def replace_blocks(text: str, blocks: dict[str, str]) -> str:
+    found = {m.group("name") for m in BLOCK.finditer(text)}
+    missing = set(blocks) - found
+    if missing:
+        raise SystemExit(f"error: README.md has no block for {sorted(missing)}")
+
+    def sub(m: re.Match) -> str:
+        name = m.group("name")
+        if name not in blocks:
+            return m.group(0)
+        return f"{m.group(1)}{blocks[name]}\n{m.group(4)}"
+
+    return BLOCK.sub(sub, text)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dry-run", action="store_true", help="print the blocks, write nothing")
+    parser.add_argument("--reproduction", type=Path, help="a finished `cppo reproduce --out` dir")
+    parser.add_argument("--skip-speed", action="store_true", help="leave the speed block as is")
+    args = parser.parse_args(argv)
+    when = stamp()
+    blocks = {}
+    if not args.skip_speed:
+        blocks["speed"] = speed_block(measure_speed(), when)
+    if args.reproduction is not None:
+        blocks["results"] = results_block(args.reproduction, when)
+    else:
+        with tempfile.TemporaryDirectory() as tmp:
+            blocks["results"] = results_block(reproduce(Path(tmp) / "reproduction"), when)
+    if args.dry_run:
+        for name, body in blocks.items():
+            print(f"<!-- figures:{name} -->\n{body}\n<!-- /figures:{name} -->\n")
+        return 0
+    README.write_text(replace_blocks(README.read_text(), blocks))
+    print(f"README.md: rewrote {', '.join(sorted(blocks))} ({when})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
