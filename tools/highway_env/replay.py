@@ -30,16 +30,17 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-# The golden README's tolerances for a whole episode.
-POSITION_TOL_M = 1e-6
-HEADING_TOL_RAD = 1e-7
-SPEED_TOL_MPS = 1e-7
-COMMAND_TOL_ABS = 1e-6
-COMMAND_TOL_REL = 1e-9
-REWARD_TOL = 1e-9
-OBS_TOL = 1e-6
-
-SENSITIVITY_PERTURBATION = 1e-12
+from tolerances import (  # noqa: E402
+    COMMAND_TOL_ABS,
+    COMMAND_TOL_REL,
+    HEADING_TOL_RAD,
+    OBS_TOL_NORMALIZED,
+    POSITION_TOL_M,
+    REWARD_TOL,
+    SENSITIVITY_PERTURBATION,
+    SPEED_TOL_MPS,
+)
+from tolerances import close as _close  # noqa: E402
 
 # Constants of a vehicle that highway-env draws per vehicle rather than per class.
 PER_VEHICLE_CONSTANTS = {"DELTA"}
@@ -153,10 +154,6 @@ def _make_vehicle(road, state: dict, mismatches: list[str]):
     else:
         v.speed_index = state["speed_index"]
     return v
-
-
-def _close(a: float, b: float, abs_tol: float, rel_tol: float = 0.0) -> bool:
-    return abs(a - b) <= abs_tol + rel_tol * abs(b)
 
 
 @dataclass
@@ -295,7 +292,7 @@ def _compare_step(report: ReplayReport, k: int, step: dict, trace: Trace) -> Non
             report.mismatches.append(f"step {k}: info.rewards.{term} {info['rewards'][term]}")
     want_obs = np.array(step["obs"], dtype=float)
     got_obs = np.asarray(obs, dtype=float)
-    if got_obs.shape != want_obs.shape or np.max(np.abs(got_obs - want_obs)) > OBS_TOL:
+    if got_obs.shape != want_obs.shape or np.max(np.abs(got_obs - want_obs)) > OBS_TOL_NORMALIZED:
         report.mismatches.append(f"step {k}: observation differs")
     if trace.removed[k] != sorted(step["removed_after_step"]):
         report.mismatches.append(

@@ -18,15 +18,14 @@ from dataclasses import dataclass, field
 
 import gymnasium as gym
 import numpy as np
-
-OBS_TOL_NORMALIZED = 1e-6
-OBS_TOL_RAW_ABS = 1e-5
-OBS_TOL_RAW_REL = 1e-6
-REWARD_TOL = 1e-9
-SPEED_TOL = 1e-7
-
-
-SENSITIVITY_PERTURBATION = 1e-12
+from tolerances import (
+    OBS_TOL_NORMALIZED,
+    OBS_TOL_RAW_ABS,
+    OBS_TOL_RAW_REL,
+    REWARD_TOL,
+    SENSITIVITY_PERTURBATION,
+)
+from tolerances import SPEED_TOL_MPS as SPEED_TOL
 
 
 @dataclass

@@ -10,7 +10,9 @@ from gymnasium.utils.env_checker import check_env
 import cppo
 
 
-@pytest.mark.parametrize("env_id", ["cppo/Intersection-v0", "cppo/IntersectionStock-v0"])
+@pytest.mark.parametrize(
+    "env_id", ["cppo/Intersection-v0", "cppo/IntersectionStock-v0", "cppo/intersection-v0"]
+)
 def test_check_env_passes(env_id):
     env = gym.make(env_id)
     check_env(env.unwrapped, skip_render_check=True)

@@ -45,9 +45,10 @@
 use crate::conformance::available_action_indices;
 use crate::envs::intersection::{highway_env_intersection_reward, IntersectionRewardParams};
 use crate::episode::{
-    meta_action_names, ActionConfigRecord, ActionRecord, ConstantsRecord, EnvClockRecord, EpisodeConfig, EpisodeFile,
-    FrameRecord, FrameVehicle, InitialState, LaneRef, ObservationConfigRecord, RewardComponents,
-    RoadRecord, RouteRef, StepInfo, StepRecord, VehicleState, EPISODE_FORMAT,
+    meta_action_names, ActionConfigRecord, ActionRecord, ConstantsRecord, EnvClockRecord,
+    EpisodeConfig, EpisodeFile, FrameRecord, FrameVehicle, InitialState, LaneRef,
+    ObservationConfigRecord, RewardComponents, RoadRecord, RouteRef, StepInfo, StepRecord,
+    VehicleState, EPISODE_FORMAT,
 };
 use crate::observation::{observe, KinematicsConfig, ObservationOrder, ObservationScratch};
 use crate::quirks::Quirks;

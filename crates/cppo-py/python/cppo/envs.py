@@ -17,20 +17,10 @@ import numpy as np
 from gymnasium import spaces
 
 from cppo import _core
+from cppo.seeding import HIGHWAY_SEED_BITS, check_seed, core_reset
 
 #: Keys of ``reset(options=...)`` for the task environment.
 RESET_OPTIONS = ("vehicles", "goal_exit", "goal_lane", "start_lane")
-
-
-def check_seed(seed: Any) -> int | None:
-    """A reset seed: None or an integer in [0, 2**64) (ValueError otherwise)."""
-    if seed is None:
-        return None
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise TypeError(f"seed: expected an integer or None, got {seed!r}")
-    if not 0 <= int(seed) < 2**64:
-        raise ValueError(f"seed: expected an integer in [0, 2**64), got {seed}")
-    return int(seed)
 
 
 class _SeedStream:
@@ -186,11 +176,9 @@ class IntersectionStockEnv(_RustEnv):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        from cppo.highway.intersection import check_highway_seed, core_reset
-
         if options:
             raise ValueError(f"reset options: intersection-v0 takes none, got {sorted(options)}")
-        seed = check_highway_seed(seed)
+        seed = check_seed(seed, HIGHWAY_SEED_BITS)
         gym.Env.reset(self, seed=seed)
         obs = core_reset(self, seed).reshape(self._shape)
         return obs, {}

@@ -27,7 +27,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from cppo import _core
-from cppo.envs import check_seed
+from cppo.seeding import check_seed
 
 
 class VectorEnv(gym.vector.VectorEnv):

@@ -14,33 +14,7 @@ from gymnasium import spaces
 
 from cppo import _core
 from cppo.highway import config as he_config
-
-
-def check_highway_seed(seed: Any) -> int | None:
-    """A reset seed: None or an integer in [0, 2**128) (numpy's SeedSequence takes any
-    non-negative integer; the core takes 128 bits, as much entropy as Gymnasium draws)."""
-    if seed is None:
-        return None
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise TypeError(f"seed: expected an integer or None, got {seed!r}")
-    if not 0 <= int(seed) < 2**128:
-        raise ValueError(f"seed: expected an integer in [0, 2**128), got {seed}")
-    return int(seed)
-
-
-def core_reset(env: gym.Env, seed: int | None) -> np.ndarray:
-    """Reset ``env._core`` as highway-env resets: its generator is Gymnasium's ``np_random``
-    (``Generator(PCG64(SeedSequence(seed)))``), seeded by ``reset(seed=s)``, drawn from the OS
-    by the first ``reset()`` without one (the entropy Gymnasium drew for ``env.np_random``),
-    and going on from episode to episode otherwise. Call after ``gym.Env.reset(seed=seed)``."""
-    if seed is None and getattr(env, "_core_seeded", False):
-        return env._core.reset(None)
-    if seed is None:
-        seed = env.np_random_seed
-        if seed is None or seed < 0:  # np_random was set by hand: fresh entropy
-            seed = int(np.random.SeedSequence().entropy)
-    env._core_seeded = True
-    return env._core.reset(seed)
+from cppo.seeding import HIGHWAY_SEED_BITS, check_seed, core_reset
 
 
 class IntersectionEnv(gym.Env):
@@ -105,7 +79,7 @@ class IntersectionEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        seed = check_highway_seed(seed)
+        seed = check_seed(seed, HIGHWAY_SEED_BITS)
         super().reset(seed=seed)
         options = dict(options or {})
         if "config" in options:
