@@ -37,8 +37,9 @@ def test_the_readme_is_a_front_page():
 
 def test_quick_start_shell_block_runs(tmp_path):
     (script,) = blocks(section("Quick start"), "sh")
-    script = script.replace("./target/release/cppo", str(cppo_binary()))
+    # The README's /tmp paths first: the binary itself may live under /tmp.
     script = script.replace("/tmp/", f"{tmp_path}/")
+    script = script.replace("./target/release/cppo", str(cppo_binary()))
     out = subprocess.run(
         ["bash", "-euo", "pipefail", "-c", script], capture_output=True, text=True, cwd=REPO
     )
