@@ -1058,7 +1058,8 @@ impl IntersectionEnv {
     /// one, the generator going on where the last episode left it (seed 0 before any).
     pub fn reset_continue(&mut self, obs: &mut [f32]) -> Result<(), IntersectionEnvError> {
         Self::check_buffer(obs, self.cfg.observation.len())?;
-        let mut rng = std::mem::replace(&mut self.rng, Generator::from_seed(0));
+        // reset_inner borrows self mutably: draw from a copy of the (small, plain) state.
+        let mut rng = self.rng.clone();
         self.reset_inner(&mut rng, obs);
         self.rng = rng;
         Ok(())
