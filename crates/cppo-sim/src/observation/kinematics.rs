@@ -97,7 +97,7 @@ impl Feature {
     ];
 
     /// Whether `absolute = false` makes this feature relative to the observer.
-    fn is_relative(self) -> bool {
+    pub(crate) fn is_relative(self) -> bool {
         matches!(self, Feature::X | Feature::Y | Feature::Vx | Feature::Vy)
     }
 }
@@ -250,7 +250,12 @@ impl ObservationScratch {
 }
 
 /// Feature value of `v` before normalisation; `with_intentions` gives cos_d, sin_d.
-fn feature_value(f: Feature, v: &Vehicle, network: &RoadNetwork, with_intentions: bool) -> f64 {
+pub(crate) fn feature_value(
+    f: Feature,
+    v: &Vehicle,
+    network: &RoadNetwork,
+    with_intentions: bool,
+) -> f64 {
     match f {
         Feature::Presence => 1.0,
         Feature::X => v.position.x,

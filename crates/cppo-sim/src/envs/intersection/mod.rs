@@ -1,0 +1,558 @@
+//! highway-env 1.12.1's `IntersectionEnv` (intersection-v0, `envs/intersection_env.py`) as
+//! a reusable environment: `reset(seed)` spawns an episode the way highway-env does,
+//! `step(action)` plays one decision and returns highway-env's reward, termination,
+//! truncation and info (spec `highway-env-intersection.md` §6 and §9).
+//!
+//! ## What an episode is
+//!
+//! **Reset** ([`IntersectionEnv::reset`], spec §6.2–6.4): the stock network (one lane per
+//! direction), then `_make_vehicles(initial_vehicle_count)`:
+//! 1. for t = 0 … n − 2 a spawn attempt at `longitudinal = linspace(0, 80, n)[t]`
+//!    (position and speed deviations 1, probability 0.6: `_spawn_vehicle`'s own default,
+//!    not `config["spawn_probability"]`, which only the end-of-step spawns use);
+//! 2. 3 s of warm-up (3 × `simulation_frequency` frames, regulation on, no ego; the
+//!    regulated road's counter keeps them, env time and frames restart at 0);
+//! 3. the "challenger": a spawn at 60 with probability 1, straight on, position deviation
+//!    0.1, speed deviation 0;
+//! 4. the ego ([`VehicleKind::Mdp`], target speeds of the action config, highway-env's
+//!    controller constants): on `o0 → ir0` at s = 60 + 5·N(1, 1), heading of the lane at
+//!    s = 60, speed = the lane's limit (10 m/s), so speed index 2 and target speed 9 with
+//!    [0, 4.5, 9]; route to `destination` (or to `"o" + integers(1, 4)` when it is `None`
+//!    or empty); appended after the traffic;
+//! 5. the vehicles whose centre is closer than 20 m to the ego are removed (highway-env
+//!    1.12.1 iterates over a copy of the list, so every close vehicle goes).
+//!
+//! A spawn (`_spawn_vehicle`, §6.4): `uniform() > p` → nothing; two distinct arms
+//! (r0, r1) (r1 = r0 + 2 mod 4 when straight on); an IDM vehicle on `o{r0} → ir{r0}` at
+//! s = longitudinal + 5 + N(0,1)·position_deviation, speed 8 + N(0,1)·speed_deviation
+//! (both normals always drawn), target speed = speed, IDM constants of the intersection
+//! (7, 6, −3); discarded when any vehicle (ego included) is closer than 15 m (centre to
+//! centre); otherwise route to `o{r1}`, δ = uniform(3.5, 4.5), appended. Vehicle ids count
+//! the vehicles appended (spawn order, the ego included), as in the recordings.
+//!
+//! **Step** ([`IntersectionEnv::step`], §6.5–6.6): env time += 1/policy frequency; the
+//! meta-action goes to the ego on the first frame; `simulation_frequency /
+//! policy_frequency` frames ([`World::policy_step`]); observation, reward, termination,
+//! truncation (`time ≥ duration`) and info of that state; then `_clear_vehicles` (non-ego
+//! vehicles on an exit lane at s ≥ L − 4·LENGTH = 80 m, or without a route) and one spawn
+//! attempt (longitudinal 0, deviations 1, probability `spawn_probability`), also on the
+//! terminal step, so neither shows in the returned observation. After a terminated or
+//! truncated step the episode is over and `step` returns [`IntersectionEnvError::NotRunning`].
+//!
+//! Reward, termination and info come from [`highway_env_intersection_reward`], which the
+//! conformance replay ([`crate::conformance`]) uses too.
+//!
+//! ## Randomness
+//!
+//! Every draw comes from one explicit generator, in highway-env's order (§9.2, §9.3): per
+//! spawn attempt `uniform()`, then (only if it passes) the two arms, the position normal,
+//! the speed normal, and (only if the 15 m test passes) `uniform(3.5, 4.5)`; for the ego
+//! `integers(1, 4)` (only without a destination) then `normal(1)`; one spawn attempt per
+//! step. The generator is numpy's, ported bit for bit ([`crate::numpy_random`]): highway-env
+//! draws through Gymnasium's `np_random`, `Generator(PCG64(SeedSequence(seed)))`, so
+//! [`IntersectionEnv::reset`] with seed `s` plays highway-env's episode of `reset(seed=s)`,
+//! and [`IntersectionEnv::reset_continue`] (Gymnasium's `reset()` without a seed) goes on
+//! with the generator where the last episode left it, as highway-env does. The draws are
+//! behind the [`IntersectionDraws`] trait: [`IntersectionEnv::reset_with_draws`] takes any
+//! source, e.g. numpy's values reconstructed from a recording.
+//!
+//! After the first episodes `step` does not allocate: removed vehicles' route buffers are
+//! reused by later spawns and routes are looked up in a cache.
+
+mod config;
+mod reward;
+mod spawning;
+#[cfg(test)]
+mod tests;
+
+pub use config::*;
+pub use reward::*;
+pub use spawning::{
+    IntersectionDraws, CHALLENGER_LONGITUDINAL_M, CHALLENGER_POSITION_DEVIATION_M, DELTA_RANGE,
+    EGO_CLEARANCE_M, EGO_LONGITUDINAL_M, EGO_LONGITUDINAL_SCALE_M, INITIAL_SPAWN_PROBABILITY,
+    INITIAL_SPAWN_SPAN_M, SPAWN_OFFSET_M, SPAWN_SPACING_M, SPAWN_SPEED_MPS, WARM_UP_S,
+};
+
+use crate::episode::{initial_world, EpisodeFile};
+use crate::numpy_random::{Generator, SeedSequence};
+use crate::observation::{observe, KinematicsConfig, ObservationScratch};
+use crate::road::network::RoadNetwork;
+use crate::vehicle::controller::MetaAction;
+use crate::vehicle::{Vehicle, VehicleKind, VehicleParams};
+use crate::world::{is_leaving, SimClock, World};
+use spawning::{
+    finite_or_zero, remove_near_ego, reserve_world, spawn_vehicle, SpawnArgs, Traffic, OUTER_NODES,
+    PREALLOCATED_ROUTES,
+};
+use std::path::Path;
+
+/// What one step reports besides the observation (highway-env's reward, terminated,
+/// truncated and info of the ego).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IntersectionStepInfo {
+    pub reward: f64,
+    pub terminated: bool,
+    pub truncated: bool,
+    /// `info["speed"]` (m/s).
+    pub speed_mps: f64,
+    pub crashed: bool,
+    /// `has_arrived(ego)`.
+    pub arrived: bool,
+    /// `info["rewards"]`.
+    pub collision_reward: f64,
+    pub high_speed_reward: f64,
+    pub arrived_reward: f64,
+    pub on_road_reward: f64,
+    /// env.time after the step (s).
+    pub time_s: f64,
+}
+
+/// Why a call on the environment was refused.
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+pub enum IntersectionEnvError {
+    #[error("step called before reset or after the episode ended; call reset first")]
+    NotRunning,
+    /// The action, and the number of actions.
+    #[error("action {0} is out of range: expected 0..{1}")]
+    BadAction(u32, usize),
+    #[error("observation buffer has length {got}, expected {expected}")]
+    BadBuffer { got: usize, expected: usize },
+    #[error("cannot re-create the recorded episode: {0}")]
+    Recording(String),
+}
+
+/// One cached `plan_route_to` result.
+
+/// highway-env's intersection-v0 environment (see the module docs).
+#[derive(Debug, Clone)]
+pub struct IntersectionEnv {
+    /// The config the env was built with (used by every `reset`).
+    cfg: IntersectionConfig,
+    /// The config of the current episode: `cfg`, or a recording's.
+    episode: IntersectionConfig,
+    obs_config: KinematicsConfig,
+    actions: Vec<MetaAction>,
+    reward_params: IntersectionRewardParams,
+    stock_network: RoadNetwork,
+    world: World,
+    /// Whether `world.network` is the stock network (a two-lane recording replaces it).
+    world_is_stock: bool,
+    /// highway-env's `np_random`: every draw of a reset and of the end-of-step spawns.
+    rng: Generator,
+    traffic: Traffic,
+    obs_scratch: ObservationScratch,
+    removed: Vec<u32>,
+    removed_vehicles: Vec<Vehicle>,
+    ego_id: u32,
+    running: bool,
+}
+
+impl IntersectionEnv {
+    /// A new environment (the config is validated). Call [`IntersectionEnv::reset`] before
+    /// stepping.
+    pub fn new(cfg: IntersectionConfig) -> Result<Self, IntersectionConfigError> {
+        cfg.validate()?;
+        let stock_network = RoadNetwork::intersection(1);
+        let mut world = World::new(stock_network.clone(), cfg.sim_params())
+            .map_err(|e| config_error("simulation_frequency_hz", e.to_string(), "-"))?;
+        reserve_world(&mut world);
+        let traffic = Traffic::new(&stock_network);
+        Ok(IntersectionEnv {
+            obs_config: cfg.observation.to_kinematics(),
+            actions: cfg.meta_actions(),
+            reward_params: cfg.reward_params(),
+            episode: cfg.clone(),
+            cfg,
+            stock_network,
+            world,
+            world_is_stock: true,
+            rng: Generator::from_seed(0),
+            traffic,
+            obs_scratch: ObservationScratch::with_capacity(PREALLOCATED_ROUTES),
+            removed: Vec::with_capacity(PREALLOCATED_ROUTES),
+            removed_vehicles: Vec::with_capacity(PREALLOCATED_ROUTES),
+            ego_id: 0,
+            running: false,
+        })
+    }
+
+    /// The generator every draw comes from (highway-env's `np_random`).
+    pub fn generator(&self) -> &Generator {
+        &self.rng
+    }
+
+    /// Replace the generator (e.g. to carry one env's stream on in a rebuilt env).
+    pub fn set_generator(&mut self, rng: Generator) {
+        self.rng = rng;
+    }
+
+    /// The config the environment was built with.
+    pub fn config(&self) -> &IntersectionConfig {
+        &self.cfg
+    }
+
+    /// The config of the current episode: [`IntersectionEnv::config`] after
+    /// [`IntersectionEnv::reset`], the recording's after
+    /// [`IntersectionEnv::reset_from_recording`].
+    pub fn episode_config(&self) -> &IntersectionConfig {
+        &self.episode
+    }
+
+    /// (rows, features) of the observation of the current episode. (15, 7) by default.
+    pub fn obs_shape(&self) -> (usize, usize) {
+        (
+            self.obs_config.vehicles_count,
+            self.obs_config.features.len(),
+        )
+    }
+
+    /// Length of the observation buffer: rows × features. 105 by default.
+    pub fn obs_dim(&self) -> usize {
+        self.obs_config.len()
+    }
+
+    /// Number of discrete actions of the current episode: 3 (SLOWER, IDLE, FASTER) by
+    /// default, 5 with lateral actions.
+    pub fn num_actions(&self) -> usize {
+        self.actions.len()
+    }
+
+    /// The action names by index (`DiscreteMetaAction`'s order).
+    pub fn action_names(&self) -> Vec<&'static str> {
+        self.actions.iter().map(|a| a.name()).collect()
+    }
+
+    /// The simulation state.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The ego, once an episode has started.
+    pub fn ego(&self) -> Option<&Vehicle> {
+        self.world.vehicle(self.ego_id)
+    }
+
+    /// Whether an episode is running (reset done, not terminated or truncated).
+    pub fn is_running(&self) -> bool {
+        self.running
+    }
+
+    /// env.time (s).
+    pub fn time_s(&self) -> f64 {
+        self.world.clock.time_s
+    }
+
+    /// Ids `_clear_vehicles` removed after the last step.
+    pub fn removed_last_step(&self) -> &[u32] {
+        &self.removed
+    }
+
+    fn check_buffer(obs: &[f32], expected: usize) -> Result<(), IntersectionEnvError> {
+        if obs.len() != expected {
+            return Err(IntersectionEnvError::BadBuffer {
+                got: obs.len(),
+                expected,
+            });
+        }
+        Ok(())
+    }
+
+    /// Make `cfg` the config of the coming episode.
+    fn adopt(&mut self, cfg: IntersectionConfig) {
+        self.obs_config = cfg.observation.to_kinematics();
+        self.actions = cfg.meta_actions();
+        self.reward_params = cfg.reward_params();
+        self.episode = cfg;
+    }
+
+    /// Drop every vehicle, keeping their route buffers.
+    fn clear_world(&mut self) {
+        for v in self.world.vehicles.iter_mut() {
+            self.traffic.recycle(v);
+        }
+        self.world.vehicles.clear();
+        self.world.clock = SimClock::default();
+    }
+
+    /// Start an episode from `seed`: highway-env's `reset(seed=seed)`, the generator seeded
+    /// as Gymnasium seeds `np_random`.
+    pub fn reset(&mut self, seed: u64, obs: &mut [f32]) -> Result<(), IntersectionEnvError> {
+        self.reset_entropy(u128::from(seed), obs)
+    }
+
+    /// [`IntersectionEnv::reset`] for any seed numpy's `SeedSequence` takes up to 2¹²⁸ (the
+    /// 128-bit entropy Gymnasium draws from the OS when no seed is given).
+    pub fn reset_entropy(
+        &mut self,
+        seed: u128,
+        obs: &mut [f32],
+    ) -> Result<(), IntersectionEnvError> {
+        Self::check_buffer(obs, self.cfg.observation.len())?;
+        self.rng = Generator::from_seed_sequence(&SeedSequence::new(seed));
+        self.reset_continue(obs)
+    }
+
+    /// Start an episode without reseeding: highway-env's `reset()` after an earlier seeded
+    /// one, the generator going on where the last episode left it (seed 0 before any).
+    pub fn reset_continue(&mut self, obs: &mut [f32]) -> Result<(), IntersectionEnvError> {
+        Self::check_buffer(obs, self.cfg.observation.len())?;
+        // reset_inner borrows self mutably: draw from a copy of the (small, plain) state.
+        let mut rng = self.rng.clone();
+        self.reset_inner(&mut rng, obs);
+        self.rng = rng;
+        Ok(())
+    }
+
+    /// [`IntersectionEnv::reset`] with the reset's draws taken from `draws` (e.g. numpy's
+    /// values of a recorded reset). The end-of-step spawns of the episode draw from the
+    /// env's own generator as the last [`IntersectionEnv::reset`] left it (seed 0 before
+    /// any).
+    pub fn reset_with_draws(
+        &mut self,
+        draws: &mut dyn IntersectionDraws,
+        obs: &mut [f32],
+    ) -> Result<(), IntersectionEnvError> {
+        Self::check_buffer(obs, self.cfg.observation.len())?;
+        self.reset_inner(draws, obs);
+        Ok(())
+    }
+
+    fn reset_inner(&mut self, draws: &mut dyn IntersectionDraws, obs: &mut [f32]) {
+        self.running = false;
+        self.adopt(self.cfg.clone());
+        self.clear_world();
+        if !self.world_is_stock {
+            self.world.network = self.stock_network.clone();
+            self.world_is_stock = true;
+            // The cached routes were planned on the recording's network.
+            self.traffic.routes = Traffic::new(&self.stock_network).routes;
+        }
+        self.world.params = self.episode.sim_params();
+        self.removed.clear();
+        self.traffic.next_id = 0;
+        self.make_vehicles(draws);
+        self.running = true;
+        self.write_observation(obs);
+    }
+
+    /// `_make_vehicles(initial_vehicle_count)` (spec §6.3).
+    fn make_vehicles(&mut self, draws: &mut dyn IntersectionDraws) {
+        let n = self.episode.initial_vehicle_count;
+        let p = INITIAL_SPAWN_PROBABILITY;
+        if n >= 2 {
+            // numpy's linspace(0, 80, n)[t] = t · (80 / (n − 1)) + 0.
+            let step = INITIAL_SPAWN_SPAN_M / f64::from(n - 1);
+            for t in 0..n - 1 {
+                let args = SpawnArgs {
+                    longitudinal_m: f64::from(t) * step + 0.0,
+                    position_deviation_m: 1.0,
+                    speed_deviation_mps: 1.0,
+                    probability: p,
+                    go_straight: false,
+                };
+                spawn_vehicle(&mut self.world, &mut self.traffic, draws, args);
+            }
+        }
+        for _ in 0..WARM_UP_S * self.episode.simulation_frequency_hz {
+            self.world.step_frame(None);
+        }
+        // The warm-up drives the road directly: env time and frames stay at 0.
+        self.world.clock.env_steps = 0;
+        self.world.clock.time_s = 0.0;
+        let challenger = SpawnArgs {
+            longitudinal_m: CHALLENGER_LONGITUDINAL_M,
+            position_deviation_m: CHALLENGER_POSITION_DEVIATION_M,
+            speed_deviation_mps: 0.0,
+            probability: 1.0,
+            go_straight: true,
+        };
+        spawn_vehicle(&mut self.world, &mut self.traffic, draws, challenger);
+
+        let destination_arm = match self.episode.destination.as_deref() {
+            Some(d) if !d.is_empty() => d.strip_prefix('o').and_then(|a| a.parse::<u8>().ok()),
+            _ => Some(draws.integer_in(1, 4).clamp(1, 3) as u8),
+        };
+        let network = &self.world.network;
+        let Some(lane_index) = network.lane_index("o0", "ir0", 0) else {
+            return;
+        };
+        let lane = network.lane(lane_index);
+        let z = finite_or_zero(draws.standard_normal());
+        // `60 + 5 * np_random.normal(1)`, normal(1) = 1 + 1·z.
+        let s = EGO_LONGITUDINAL_M + EGO_LONGITUDINAL_SCALE_M * (1.0 + z);
+        let ego_id = self.traffic.next_id;
+        let mut ego = Vehicle::ego(
+            ego_id,
+            network,
+            lane.position(s, 0.0),
+            lane.heading_at(EGO_LONGITUDINAL_M),
+            lane.speed_limit_mps,
+            None,
+            &self.episode.action.target_speeds_mps,
+            VehicleParams::HIGHWAY_ENV,
+        );
+        if let Some(dest) = destination_arm
+            .and_then(|a| OUTER_NODES.get(usize::from(a)))
+            .and_then(|name| network.node_id(name))
+        {
+            // plan_route_to(destination), from the route cache.
+            self.traffic.plan_route(&mut ego, network, dest);
+        }
+        self.traffic.next_id = self.traffic.next_id.saturating_add(1);
+        self.ego_id = ego_id;
+        self.world.vehicles.push(ego);
+        self.removed_vehicles.clear();
+        remove_near_ego(&mut self.world.vehicles, ego_id, &mut self.removed_vehicles);
+        for mut v in self.removed_vehicles.drain(..) {
+            self.traffic.recycle(&mut v);
+        }
+    }
+
+    /// Re-create a recorded episode's initial state (as the conformance replay does: every
+    /// vehicle from `initial_state`, the regulated road's counter, no randomness), with the
+    /// recording's config for this episode ([`IntersectionConfig::from_recording`] with this
+    /// env's quirks) and its network (two-lane recordings too). `obs` must have the
+    /// recording's observation length. The end-of-step spawns draw from a generator seeded
+    /// with the recording's `env_seed` (they add nothing with the recordings'
+    /// `spawn_probability` 0, unless a draw is exactly 0).
+    pub fn reset_from_recording(
+        &mut self,
+        file: &EpisodeFile,
+        obs: &mut [f32],
+    ) -> Result<(), IntersectionEnvError> {
+        let path = Path::new("<recording>");
+        let recording_err =
+            |e: &dyn std::fmt::Display| IntersectionEnvError::Recording(e.to_string());
+        file.validate(path).map_err(|e| recording_err(&e))?;
+        let cfg = IntersectionConfig::from_recording(&file.config, self.cfg.quirks);
+        cfg.validate()
+            .map_err(|e| recording_err(&format!("config.{e}")))?;
+        Self::check_buffer(obs, cfg.observation.len())?;
+        let world = initial_world(file, path, self.cfg.quirks).map_err(|e| recording_err(&e))?;
+        self.running = false;
+        self.clear_world();
+        self.adopt(cfg);
+        self.world_is_stock = file.config.lanes_per_direction.unwrap_or(1) == 1;
+        if !self.world_is_stock {
+            // Node ids differ on another network: plan its routes afresh.
+            self.traffic.routes.clear();
+        }
+        self.world = world;
+        reserve_world(&mut self.world);
+        self.removed.clear();
+        self.ego_id = file.initial_state.ego_id;
+        self.traffic.next_id = self
+            .world
+            .vehicles
+            .iter()
+            .map(|v| v.id.saturating_add(1))
+            .max()
+            .unwrap_or(0);
+        // The generator as `reset(seed=env_seed)` seeds it; where highway-env's reset left
+        // it is not recorded, so later spawns draw other numbers than the recording's env.
+        self.rng = Generator::from_seed(file.env_seed.unwrap_or(0) as u64);
+        self.running = true;
+        self.write_observation(obs);
+        Ok(())
+    }
+
+    /// Write the ego's observation into `obs` (its length was checked).
+    fn write_observation(&mut self, obs: &mut [f32]) {
+        let Some(ego) = self.world.index_of(self.ego_id) else {
+            obs.fill(0.0);
+            return;
+        };
+        observe(
+            &self.obs_config,
+            &self.world.network,
+            &self.world.vehicles,
+            ego,
+            &self.world.params.quirks,
+            &mut self.obs_scratch,
+            obs,
+        );
+    }
+
+    /// Play `action` for one decision (see the module docs), write the observation of the
+    /// state after it into `obs`, and return highway-env's reward, flags and info.
+    pub fn step(
+        &mut self,
+        action: u32,
+        obs: &mut [f32],
+    ) -> Result<IntersectionStepInfo, IntersectionEnvError> {
+        if !self.running {
+            return Err(IntersectionEnvError::NotRunning);
+        }
+        Self::check_buffer(obs, self.obs_config.len())?;
+        let meta = *self
+            .actions
+            .get(action as usize)
+            .ok_or(IntersectionEnvError::BadAction(action, self.actions.len()))?;
+        if self.world.index_of(self.ego_id).is_none() {
+            self.running = false;
+            return Err(IntersectionEnvError::NotRunning);
+        }
+        self.world.policy_step(Some(meta));
+        self.write_observation(obs);
+        let Some(info) = self.info() else {
+            self.running = false;
+            return Err(IntersectionEnvError::NotRunning);
+        };
+        self.clear_vehicles();
+        let spawn = SpawnArgs {
+            longitudinal_m: 0.0,
+            position_deviation_m: 1.0,
+            speed_deviation_mps: 1.0,
+            probability: self.episode.spawn_probability,
+            go_straight: false,
+        };
+        spawn_vehicle(&mut self.world, &mut self.traffic, &mut self.rng, spawn);
+        if info.terminated || info.truncated {
+            self.running = false;
+        }
+        Ok(info)
+    }
+
+    /// highway-env's reward, flags and info of the current state (`None` without an ego):
+    /// what `step` returns, and what highway-env's `reset` reports in its info dict.
+    pub fn info(&self) -> Option<IntersectionStepInfo> {
+        let ego = self.world.vehicle(self.ego_id)?;
+        let r = highway_env_intersection_reward(
+            &self.reward_params,
+            ego,
+            &self.world.network,
+            &self.world.params.quirks,
+        );
+        let time_s = self.world.clock.time_s;
+        Some(IntersectionStepInfo {
+            reward: r.reward,
+            terminated: r.terminated,
+            truncated: time_s >= self.episode.duration_s,
+            speed_mps: ego.speed,
+            crashed: r.crashed,
+            arrived: r.arrived,
+            collision_reward: r.components.collision_reward,
+            high_speed_reward: r.components.high_speed_reward,
+            arrived_reward: r.components.arrived_reward,
+            on_road_reward: r.components.on_road_reward,
+            time_s,
+        })
+    }
+
+    /// `_clear_vehicles`: drop the non-ego vehicles that are leaving (exit lane, s ≥ 80 m)
+    /// or have no route, keeping their route buffers.
+    fn clear_vehicles(&mut self) {
+        self.removed.clear();
+        let network = &self.world.network;
+        let traffic = &mut self.traffic;
+        let removed = &mut self.removed;
+        self.world.vehicles.retain_mut(|v| {
+            let keep = v.kind == VehicleKind::Mdp || (v.has_route && !is_leaving(v, network));
+            if !keep {
+                removed.push(v.id);
+                traffic.recycle(v);
+            }
+            keep
+        });
+    }
+}
