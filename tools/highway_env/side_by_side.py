@@ -89,12 +89,11 @@ def compare_episode(config: dict | None, seed: int, action_seed: int) -> Episode
     info_t = {**info_t, "action": None}
     _compare_info({**info_o, "action": None}, info_t, "reset", result.differences)
     actions = np.random.default_rng(action_seed)
-    n = theirs.action_space.n
     done = False
-    played: list[int] = []
+    played: list = []
     trace = [np.asarray(obs_t, float)]
     while not done and not result.differences:
-        action = int(actions.integers(n))
+        action = random_action(theirs.action_space, actions)
         played.append(action)
         obs_t, r_t, term_t, trunc_t, info_t = theirs.step(action)
         obs_o, r_o, term_o, trunc_o, info_o = ours.step(action)
@@ -109,7 +108,7 @@ def compare_episode(config: dict | None, seed: int, action_seed: int) -> Episode
             result.differences.append(
                 f"{where}: terminated/truncated {term_o}/{trunc_o} vs {term_t}/{trunc_t}"
             )
-        if info_o["action"] != info_t["action"]:
+        if not np.array_equal(np.asarray(info_o["action"]), np.asarray(info_t["action"])):
             result.differences.append(f"{where}: info.action {info_o['action']}")
         _compare_info(info_o, info_t, where, result.differences)
         trace.append(np.asarray(obs_t, float))
@@ -120,7 +119,15 @@ def compare_episode(config: dict | None, seed: int, action_seed: int) -> Episode
     return result
 
 
-def highway_env_sensitivity(config, seed: int, actions: list[int], trace: list) -> float:
+def random_action(space: gym.Space, rng: np.random.Generator):
+    """A uniform random action of highway-env's space: an index, or a float32 array in the
+    box (the dtype `action_space.sample()` gives, which highway-env maps in float32)."""
+    if isinstance(space, gym.spaces.Discrete):
+        return int(rng.integers(space.n))
+    return rng.uniform(space.low, space.high).astype(space.dtype)
+
+
+def highway_env_sensitivity(config, seed: int, actions: list, trace: list) -> float:
     """The largest observation difference between highway-env's episode (`trace`) and the
     same episode with every initial position scaled by 1 + 1e-12."""
     env = gym.make("intersection-v0", config=config).unwrapped

@@ -107,9 +107,9 @@ impl StockEnv {
         })
     }
 
-    /// `(rows, features)` of the observation.
+    /// numpy's shape of the observation: `(rows, features)` for Kinematics.
     #[getter]
-    fn obs_shape(&self) -> (usize, usize) {
+    fn obs_shape(&self) -> Vec<usize> {
         self.env.obs_shape()
     }
 
@@ -121,6 +121,19 @@ impl StockEnv {
     #[getter]
     fn action_names(&self) -> Vec<&'static str> {
         self.env.action_names()
+    }
+
+    /// highway-env's action type: "DiscreteMetaAction", "ContinuousAction" or
+    /// "DiscreteAction".
+    #[getter]
+    fn action_kind(&self) -> &'static str {
+        self.env.action_kind().name()
+    }
+
+    /// `ContinuousAction`'s number of axes; None for the discrete types.
+    #[getter]
+    fn continuous_action_size(&self) -> Option<usize> {
+        self.env.continuous_action_size()
     }
 
     /// Decisions per simulated second (the rate of `render` frames).
@@ -226,8 +239,7 @@ impl StockEnv {
             let file = cppo_sim::episode::load_episode(&path)
                 .map_err(|e| PyValueError::new_err(e.to_string()))?;
             let len = IntersectionConfig::from_recording(&file.config, self.env.config().quirks)
-                .observation
-                .len();
+                .observation_len();
             self.obs.resize(len, 0.0);
             self.env
                 .reset_from_recording(&file, &mut self.obs)
@@ -252,6 +264,36 @@ impl StockEnv {
         guard(|| {
             let a = crate::task_env::action_in(action, self.env.num_actions())?;
             let info = self.env.step(a, &mut self.obs).map_err(stock_error)?;
+            Ok((
+                PyArray1::from_slice(py, &self.obs),
+                info.reward,
+                info.terminated,
+                info.truncated,
+                info_dict(py, &info)?,
+            ))
+        })
+    }
+
+    /// One `ContinuousAction` decision: `action` holds one value per axis; `float32` says
+    /// they were numpy float32 (highway-env then maps them in float32).
+    #[allow(clippy::type_complexity)]
+    fn step_continuous<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: Vec<f64>,
+        float32: bool,
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f32>>,
+        f64,
+        bool,
+        bool,
+        Bound<'py, PyDict>,
+    )> {
+        guard(|| {
+            let info = self
+                .env
+                .step_continuous(&action, float32, &mut self.obs)
+                .map_err(stock_error)?;
             Ok((
                 PyArray1::from_slice(py, &self.obs),
                 info.reward,

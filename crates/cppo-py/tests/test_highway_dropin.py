@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import cppo  # noqa: F401  (registers the ids)
-from cppo.highway import config as he_config
+from cppo.highway import observations as he_observations
 
 if os.environ.get("CI") != "true":  # CI installs it (.ci/test) and must run these tests
     pytest.importorskip("highway_env", reason="needs `pip install highway-env==1.12.1`")
@@ -34,20 +34,34 @@ ACCEPTED = {
     "kinematics, every feature": {
         "observation": {
             "type": "Kinematics",
-            "features": list(he_config.KINEMATICS_FEATURES),
+            "features": list(he_observations.KINEMATICS_FEATURES),
             "absolute": False,
             "normalize": False,
         }
     },
     "flatten key": {"observation": {"type": "Kinematics", "flatten": False}},
+    "continuous action": {"action": {"type": "ContinuousAction"}},
+    "continuous throttle only, speed range": {
+        "action": {"type": "ContinuousAction", "lateral": False, "speed_range": [0, 12]}
+    },
+    "continuous, own ranges": {
+        "action": {
+            "type": "ContinuousAction",
+            "acceleration_range": [-3, 2],
+            "steering_range": [-0.3, 0.3],
+            "clip": False,
+        }
+    },
+    "discrete action": {"action": {"type": "DiscreteAction"}},
+    "discrete action, 5 steering values": {
+        "action": {"type": "DiscreteAction", "longitudinal": False, "actions_per_axis": 5}
+    },
 }
 
 NOT_YET = {
     "OccupancyGrid": {"observation": {"type": "OccupancyGrid"}},
     "TimeToCollision": {"observation": {"type": "TimeToCollision"}},
     "LidarObservation": {"observation": {"type": "LidarObservation"}},
-    "ContinuousAction": {"action": {"type": "ContinuousAction"}},
-    "DiscreteAction": {"action": {"type": "DiscreteAction"}},
     "controlled_vehicles": {"controlled_vehicles": 2},
 }
 
@@ -137,6 +151,9 @@ def test_what_we_cannot_honour_yet_is_a_clear_error(name):
             "observation.vehicles_count",
         ),
         ({"destination": "o9"}, "destination"),
+        ({"action": {"type": "ContinuousAction", "dynamical": True}}, "action.dynamical"),
+        ({"action": {"type": "ContinuousAction", "speed_range": [9, 1]}}, "action.speed_range"),
+        ({"action": {"type": "DiscreteAction", "actions_per_axis": 0}}, "action.actions_per_axis"),
         ({"policy_frequency": 30}, "policy_frequency"),
         ({"reward_speed_range": [7]}, "reward_speed_range"),
         ({"action": "DiscreteMetaAction"}, "action"),

@@ -145,9 +145,10 @@ pub fn vehicle_state(v: &Vehicle, network: &RoadNetwork) -> VehicleState {
         class: match v.kind {
             VehicleKind::Idm => "IDMVehicle",
             VehicleKind::Mdp => "MDPVehicle",
+            VehicleKind::Commanded => "Vehicle",
         }
         .into(),
-        is_ego: v.kind == VehicleKind::Mdp,
+        is_ego: v.is_ego(),
         position: [v.position.x, v.position.y],
         heading: v.heading,
         speed: v.speed,

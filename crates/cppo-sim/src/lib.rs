@@ -10,6 +10,7 @@
 //! and their replay, the conformance check; [`episode_export`] writes them); [`envs`] holds highway-env's own environments
 //! built on them (intersection-v0).
 
+pub mod action;
 pub mod conformance;
 pub mod envs;
 pub mod episode;

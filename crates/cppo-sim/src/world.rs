@@ -179,6 +179,8 @@ fn act_all(network: &RoadNetwork, vehicles: &mut [Vehicle], params: &SimParams) 
                 &params.quirks,
             ),
             VehicleKind::Mdp => ego_act(me, network, None, &params.quirks),
+            // `Vehicle.act()` without an action keeps the command it holds.
+            VehicleKind::Commanded => {}
         }
     }
 }
@@ -329,7 +331,7 @@ pub fn remove_leaving_vehicles(
     removed: &mut Vec<u32>,
 ) {
     vehicles.retain(|v| {
-        let keep = v.kind == VehicleKind::Mdp || (v.has_route && !is_leaving(v, network));
+        let keep = v.is_ego() || (v.has_route && !is_leaving(v, network));
         if !keep {
             removed.push(v.id);
         }

@@ -25,7 +25,13 @@ pub fn vehicle_from_state(
     let kind = match state.class.as_str() {
         "IDMVehicle" => VehicleKind::Idm,
         "MDPVehicle" => VehicleKind::Mdp,
-        _ => return Err(bad("class", "\"IDMVehicle\" or \"MDPVehicle\"")),
+        "Vehicle" => VehicleKind::Commanded,
+        _ => {
+            return Err(bad(
+                "class",
+                "\"IDMVehicle\", \"MDPVehicle\" or \"Vehicle\"",
+            ))
+        }
     };
     let position = Vec2::new(state.position[0], state.position[1]);
     if !position.is_finite() {
@@ -197,6 +203,11 @@ pub fn vehicle_from_state(
             v.target_speeds.clear();
             v.target_speeds.extend_from_slice(speeds);
             v.speed_index = index;
+            v.enable_lane_change = false;
+        }
+        // A plain `Vehicle` has no target speed (MOBIL reads 0) and no controller state.
+        VehicleKind::Commanded => {
+            v.target_speed = 0.0;
             v.enable_lane_change = false;
         }
     }

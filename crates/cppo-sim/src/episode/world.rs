@@ -8,7 +8,6 @@ use crate::quirks::Quirks;
 use crate::road::network::LaneIndex;
 use crate::road::regulation::RegulationParams;
 use crate::vehicle::behavior::NeighbourSearch;
-use crate::vehicle::VehicleKind;
 use crate::world::{SimParams, World};
 use std::path::Path;
 
@@ -118,7 +117,7 @@ pub fn initial_world(
                 ));
             }
         }
-        if (v.kind == VehicleKind::Mdp) != (id == init.ego_id) {
+        if v.is_ego() != (id == init.ego_id) {
             return Err(invalid(
                 format!("{field}.class"),
                 "MDPVehicle for the ego and only for the ego",

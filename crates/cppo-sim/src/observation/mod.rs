@@ -7,3 +7,32 @@
 pub mod kinematics;
 
 pub use kinematics::*;
+
+use serde::{Deserialize, Serialize};
+
+/// `config["observation"]["type"]`: highway-env's observation types of one controlled
+/// vehicle that this crate computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum ObservationKind {
+    /// Rows of vehicle features (`KinematicObservation`).
+    #[default]
+    Kinematics,
+    /// Vehicle features and the road on a grid around the observer.
+    OccupancyGrid,
+    /// Time-to-collision per ego speed, lane and time step.
+    TimeToCollision,
+    /// Distance and closing speed per angular sector.
+    LidarObservation,
+}
+
+impl ObservationKind {
+    /// highway-env's name of the type.
+    pub fn name(self) -> &'static str {
+        match self {
+            ObservationKind::Kinematics => "Kinematics",
+            ObservationKind::OccupancyGrid => "OccupancyGrid",
+            ObservationKind::TimeToCollision => "TimeToCollision",
+            ObservationKind::LidarObservation => "LidarObservation",
+        }
+    }
+}

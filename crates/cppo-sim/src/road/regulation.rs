@@ -15,6 +15,7 @@ use crate::road::conflict_zone::{ConflictZone, YieldingRule};
 use crate::road::network::{LaneIndex, RoadNetwork};
 use crate::vehicle::collision::{rotated_rectangles_intersect, RotatedRect};
 use crate::vehicle::controller::predict_along_route;
+use crate::vehicle::kinematics::predict_constant_steering;
 use crate::vehicle::{Vehicle, VehicleKind};
 use serde::{Deserialize, Serialize};
 
@@ -234,6 +235,23 @@ pub fn poses_conflict(
     false
 }
 
+/// `v.predict_trajectory_constant_speed(times)`: along the route for highway-env's
+/// `ControlledVehicle`s (IDM traffic, `MDPVehicle`), by the kinematic model under constant
+/// steering for a plain commanded `Vehicle`.
+fn predict(
+    v: &Vehicle,
+    network: &RoadNetwork,
+    times_s: &[f64],
+    out: &mut [(Vec2, f64)],
+    quirks: &Quirks,
+) {
+    if v.kind == VehicleKind::Commanded {
+        predict_constant_steering(v, times_s, out);
+    } else {
+        predict_along_route(v, network, times_s, out, quirks.route_prediction_jump);
+    }
+}
+
 /// `is_conflict_possible(v1, v2)` computed from scratch (allocates two small buffers; the
 /// world step uses [`enforce_road_rules`], which predicts every vehicle once).
 pub fn is_conflict_possible(
@@ -247,8 +265,8 @@ pub fn is_conflict_possible(
     let times: Vec<f64> = (0..n).map(|k| params.sample_time(k)).collect();
     let mut a = vec![(Vec2::ZERO, 0.0); n];
     let mut b = vec![(Vec2::ZERO, 0.0); n];
-    predict_along_route(v1, network, &times, &mut a, quirks.route_prediction_jump);
-    predict_along_route(v2, network, &times, &mut b, quirks.route_prediction_jump);
+    predict(v1, network, &times, &mut a, quirks);
+    predict(v2, network, &times, &mut b, quirks);
     poses_conflict(v1, &a, v2, &b, params, quirks)
 }
 
@@ -343,13 +361,7 @@ fn resolve_conflicts(
     scratch.poses.resize(vehicles.len() * n, (Vec2::ZERO, 0.0));
     for (k, v) in vehicles.iter().enumerate() {
         let out = &mut scratch.poses[k * n..(k + 1) * n];
-        predict_along_route(
-            v,
-            network,
-            &scratch.times,
-            out,
-            quirks.route_prediction_jump,
-        );
+        predict(v, network, &scratch.times, out, quirks);
     }
     let poses = &scratch.poses;
     for i in 0..vehicles.len() - 1 {

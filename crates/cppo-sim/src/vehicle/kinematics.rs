@@ -83,6 +83,24 @@ pub fn step_body(v: &mut Vehicle, dt: f64) -> StepOutcome {
     }
 }
 
+/// `Vehicle.predict_trajectory_constant_speed(times)` of a plain `Vehicle` (prediction type
+/// `"constant_steering"`): a copy holds its steering with zero acceleration and is stepped by
+/// the differences of `times_s` (`np.diff` with a leading 0); the lane updates of those steps
+/// change no pose, so they are skipped. The pose after each step goes to `out`.
+pub fn predict_constant_steering(v: &Vehicle, times_s: &[f64], out: &mut [(Vec2, f64)]) {
+    let mut copy = v.clone();
+    copy.action = LowLevelAction {
+        steering_rad: v.action.steering_rad,
+        acceleration_mps2: 0.0,
+    };
+    let mut previous_s = 0.0;
+    for (pose, &t) in out.iter_mut().zip(times_s) {
+        step_body(&mut copy, t - previous_s);
+        previous_s = t;
+        *pose = (copy.position, copy.heading);
+    }
+}
+
 /// `Vehicle.step(dt)`: [`step_body`], then `lane_index` becomes the closest lane of the new
 /// pose (spec §2.4, heading-weighted, first minimum in graph order).
 pub fn step(v: &mut Vehicle, dt: f64, network: &RoadNetwork) -> StepOutcome {
@@ -186,6 +204,32 @@ impl Vehicle {
             (position.x + position.y) * std::f64::consts::PI,
             idm.lane_change_delay_s,
         );
+        v
+    }
+
+    /// `Vehicle(road, position, heading, speed)`: the ego of `ContinuousAction` /
+    /// `DiscreteAction`, a plain kinematic vehicle under low-level commands. It has no
+    /// `target_speed` attribute, which MOBIL reads as 0 (`getattr(v, "target_speed", 0)`).
+    pub fn commanded(
+        id: u32,
+        network: &RoadNetwork,
+        position: Vec2,
+        heading: f64,
+        speed: f64,
+        params: VehicleParams,
+    ) -> Vehicle {
+        let mut v = Vehicle::new(
+            id,
+            VehicleKind::Commanded,
+            network,
+            position,
+            heading,
+            speed,
+            params,
+            IdmParams::default(),
+        );
+        v.target_speed = 0.0;
+        v.target_speed_before_yield = 0.0;
         v
     }
 }

@@ -1,7 +1,8 @@
 //! Vehicles as plain data, and the functions that move them.
 //!
 //! One [`Vehicle`] struct covers every vehicle class of the intersection: the IDM/MOBIL
-//! traffic (`IDMVehicle`) and the controlled ego (`MDPVehicle`). Which logic drives it is
+//! traffic (`IDMVehicle`) and the controlled ego (`MDPVehicle`, or a plain `Vehicle` under
+//! low-level commands). Which logic drives it is
 //! given by [`VehicleKind`]; all the state any of those classes reads is here, so a world
 //! step receives everything it touches explicitly.
 //!
@@ -26,6 +27,10 @@ pub enum VehicleKind {
     Idm,
     /// `MDPVehicle`: the controlled ego, driven by discrete meta-actions. Never yields.
     Mdp,
+    /// highway-env's plain `Vehicle`: the controlled ego of `ContinuousAction` /
+    /// `DiscreteAction` (`dynamical: False`), driven by low-level commands that it holds
+    /// between decisions. No route, no controller; never yields.
+    Commanded,
 }
 
 /// Physical and controller parameters of one vehicle (highway-env's class constants).
@@ -215,7 +220,8 @@ impl Vehicle {
         Vec2::from_heading(self.heading)
     }
 
+    /// Whether this is a controlled vehicle (an `MDPVehicle` or a commanded `Vehicle`).
     pub fn is_ego(&self) -> bool {
-        self.kind == VehicleKind::Mdp
+        self.kind != VehicleKind::Idm
     }
 }

@@ -14,10 +14,12 @@ package cannot honour yet is a ``ValueError`` that says so, never silently dropp
 from __future__ import annotations
 
 import copy
-import math
-import warnings
 from collections.abc import Mapping
 from typing import Any
+
+from cppo.highway.actions import action_config
+from cppo.highway.checks import as_bool, as_int, as_number, fail, pair, warn_ignored
+from cppo.highway.observations import observation_config
 
 #: ``AbstractEnv.default_config()`` of highway-env 1.12.1.
 ABSTRACT_ENV_DEFAULTS: dict[str, Any] = {
@@ -73,63 +75,6 @@ INTERSECTION_V0_DEFAULTS: dict[str, Any] = {
     "offroad_terminal": False,
 }
 
-#: ``KinematicObservation.__init__``'s keyword defaults (``features=None`` means its FEATURES).
-KINEMATICS_DEFAULTS: dict[str, Any] = {
-    "features": ["presence", "x", "y", "vx", "vy"],
-    "vehicles_count": 5,
-    "features_range": None,
-    "absolute": False,
-    "order": "sorted",
-    "normalize": True,
-    "clip": True,
-    "see_behind": False,
-    "observe_intentions": False,
-    "include_obstacles": True,
-}
-KINEMATICS_FEATURES = (
-    "presence",
-    "x",
-    "y",
-    "vx",
-    "vy",
-    "heading",
-    "cos_h",
-    "sin_h",
-    "cos_d",
-    "sin_d",
-    "long_off",
-    "lat_off",
-    "ang_off",
-)
-
-#: ``DiscreteMetaAction.__init__``'s keyword defaults (``target_speeds=None`` means
-#: ``MDPVehicle.DEFAULT_TARGET_SPEEDS`` = linspace(20, 30, 3)).
-DISCRETE_META_ACTION_DEFAULTS: dict[str, Any] = {
-    "longitudinal": True,
-    "lateral": True,
-    "target_speeds": [20.0, 25.0, 30.0],
-}
-
-#: highway-env's observation and action types, and what this package does with each.
-OBSERVATION_TYPES = {
-    "Kinematics": None,
-    "OccupancyGrid": "not yet supported",
-    "TimeToCollision": "not yet supported",
-    "LidarObservation": "not yet supported",
-    "GrayscaleObservation": "needs pygame's pixels, which this package does not draw",
-    "KinematicsGoal": "not an intersection observation",
-    "AttributesObservation": "not an intersection observation",
-    "ExitObservation": "not an intersection observation",
-    "MultiAgentObservation": "multi-agent intersections are not yet supported",
-    "TupleObservation": "not yet supported",
-}
-ACTION_TYPES = {
-    "DiscreteMetaAction": None,
-    "ContinuousAction": "not yet supported",
-    "DiscreteAction": "not yet supported",
-    "MultiAgentAction": "multi-agent intersections are not yet supported",
-}
-
 # Top-level keys that only concern highway-env's pygame viewer; our renderer takes the frame
 # size (`screen_width`, `screen_height`) and nothing else from them.
 RENDER_KEYS = {
@@ -143,12 +88,6 @@ RENDER_KEYS = {
     "real_time_rendering",
 }
 
-# Keys an entry may carry without a warning: `type`, and `flatten`, which highway-env's own
-# intersection defaults pass to Kinematics (it ignores it).
-QUIET_EXTRA_KEYS = {"type", "flatten"}
-
-_warned: set[tuple[str, ...]] = set()
-
 
 def merge(defaults: Mapping[str, Any], user: Mapping[str, Any] | None) -> dict[str, Any]:
     """highway-env's ``configure``: a deep copy of ``defaults``, then a shallow update."""
@@ -159,179 +98,48 @@ def merge(defaults: Mapping[str, Any], user: Mapping[str, Any] | None) -> dict[s
     return config
 
 
-def _fail(key: str, allowed: str, got: Any) -> ValueError:
-    return ValueError(f"config[{key}]: expected {allowed}, got {got!r}")
-
-
-def _bool(config: Mapping[str, Any], key: str, path: str) -> bool:
-    value = config[key]
-    if not isinstance(value, (bool, int)) or isinstance(value, float):
-        raise _fail(path, "a bool", value)
-    return bool(value)
-
-
-def _number(config: Mapping[str, Any], key: str, path: str, lo=-math.inf, hi=math.inf) -> float:
-    value = config[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _fail(path, "a number", value)
-    if not (math.isfinite(value) and lo <= value <= hi):
-        raise _fail(path, f"a finite number in [{lo}, {hi}]", value)
-    return float(value)
-
-
-def _int(config: Mapping[str, Any], key: str, path: str, lo: int, hi: int) -> int:
-    value = config[key]
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise _fail(path, f"an integer in [{lo}, {hi}]", value)
-    return int(value)
-
-
-def _pair(value: Any, path: str) -> list[float]:
-    ok = isinstance(value, (list, tuple)) and len(value) == 2
-    ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-    if not ok or not all(math.isfinite(v) for v in value):
-        raise _fail(path, "[low, high] with two finite numbers", value)
-    return [float(value[0]), float(value[1])]
-
-
-def _warn_ignored(where: str, keys: list[str]) -> None:
-    if not keys:
-        return
-    token = (where, *sorted(keys))
-    if token not in _warned:
-        _warned.add(token)
-        warnings.warn(
-            f"{where}: ignoring {sorted(keys)}, as highway-env does (not keys of this entry)",
-            UserWarning,
-            stacklevel=4,
-        )
-
-
-def _kind(entry: Any, path: str, kinds: Mapping[str, str | None]) -> str:
-    if not isinstance(entry, Mapping):
-        raise _fail(path, "a dict with a 'type' key", entry)
-    kind = entry.get("type")
-    if kind not in kinds:
-        raise _fail(f"{path}.type", f"one of {sorted(kinds)}", kind)
-    why = kinds[kind]
-    if why is not None:
-        raise ValueError(f"config[{path}.type] = {kind!r}: highway-env accepts it, but {why}")
-    return kind
-
-
-def observation_config(entry: Any) -> dict[str, Any]:
-    """The core's Kinematics keys of highway-env's ``config["observation"]``."""
-    _kind(entry, "observation", OBSERVATION_TYPES)
-    obs = {**KINEMATICS_DEFAULTS, **{k: v for k, v in entry.items() if k != "type"}}
-    extra = [k for k in entry if k not in KINEMATICS_DEFAULTS and k not in QUIET_EXTRA_KEYS]
-    _warn_ignored("config['observation']", extra)
-    features = obs["features"] or KINEMATICS_DEFAULTS["features"]
-    if not isinstance(features, (list, tuple)) or not all(isinstance(f, str) for f in features):
-        raise _fail("observation.features", "a list of feature names", features)
-    unknown = [f for f in features if f not in KINEMATICS_FEATURES]
-    if unknown:
-        raise _fail("observation.features", f"names among {list(KINEMATICS_FEATURES)}", unknown)
-    ranges = obs["features_range"]
-    if ranges is not None:
-        if not isinstance(ranges, Mapping):
-            raise _fail("observation.features_range", "a dict of feature -> [low, high]", ranges)
-        ranges = {k: _pair(v, f"observation.features_range.{k}") for k, v in ranges.items()}
-        for k in ranges:
-            if k not in KINEMATICS_FEATURES:
-                allowed = f"keys among {list(KINEMATICS_FEATURES)}"
-                raise _fail("observation.features_range", allowed, k)
-    if obs["order"] not in ("sorted", "shuffled"):
-        raise _fail("observation.order", "'sorted' or 'shuffled'", obs["order"])
-    if obs["order"] == "shuffled":
-        raise ValueError(
-            "config[observation.order] = 'shuffled': highway-env accepts it, but this package "
-            "does not shuffle rows yet (highway-env shuffles with the env's generator)"
-        )
-    core = {
-        "vehicles_count": _int(obs, "vehicles_count", "observation.vehicles_count", 1, 1000),
-        "features": list(features),
-        "absolute": _bool(obs, "absolute", "observation.absolute"),
-        "order": "sorted",
-        "normalize": _bool(obs, "normalize", "observation.normalize"),
-        "clip": _bool(obs, "clip", "observation.clip"),
-        "see_behind": _bool(obs, "see_behind", "observation.see_behind"),
-        "observe_intentions": _bool(obs, "observe_intentions", "observation.observe_intentions"),
-        # include_obstacles: the intersection has no obstacles, so either value observes the same.
-    }
-    # {}: highway-env's own ranges (x ±5·MAX_SPEED, y ±4 m per side lane, vx, vy ±2·MAX_SPEED);
-    # the core's format, TOML, has no null.
-    core["features_range"] = ranges or {}
-    return core
-
-
-def action_config(entry: Any) -> dict[str, Any]:
-    """The core's meta-action keys of highway-env's ``config["action"]``."""
-    _kind(entry, "action", ACTION_TYPES)
-    act = {**DISCRETE_META_ACTION_DEFAULTS, **{k: v for k, v in entry.items() if k != "type"}}
-    extra = [
-        k for k in entry if k not in DISCRETE_META_ACTION_DEFAULTS and k not in QUIET_EXTRA_KEYS
-    ]
-    _warn_ignored("config['action']", extra)
-    speeds = act["target_speeds"]
-    if speeds is None:
-        speeds = DISCRETE_META_ACTION_DEFAULTS["target_speeds"]
-    ok = isinstance(speeds, (list, tuple)) and len(speeds) > 0
-    ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in speeds)
-    if not ok or not all(math.isfinite(v) for v in speeds):
-        raise _fail("action.target_speeds", "a non-empty list of finite speeds (m/s)", speeds)
-    lateral = _bool(act, "lateral", "action.lateral")
-    longitudinal = _bool(act, "longitudinal", "action.longitudinal")
-    if not (lateral or longitudinal):
-        raise _fail("action", "lateral or longitudinal actions (or both)", entry)
-    return {
-        "lateral": lateral,
-        "longitudinal": longitudinal,
-        "target_speeds_mps": [float(v) for v in speeds],
-    }
-
-
 def to_core_config(config: Mapping[str, Any], quirks: Any = "highway_env_1_12") -> dict[str, Any]:
     """The Rust core's config of a merged highway-env config (see the module docs)."""
     known = set(INTERSECTION_V0_DEFAULTS)
-    _warn_ignored("config", [k for k in config if k not in known])
+    warn_ignored("config", [k for k in config if k not in known])
     if config["other_vehicles_type"] != ABSTRACT_ENV_DEFAULTS["other_vehicles_type"]:
         raise ValueError(
             f"config[other_vehicles_type] = {config['other_vehicles_type']!r}: only "
             f"{ABSTRACT_ENV_DEFAULTS['other_vehicles_type']!r} is simulated"
         )
-    if _int(config, "controlled_vehicles", "controlled_vehicles", 1, 1000) != 1:
+    if as_int(config, "controlled_vehicles", "controlled_vehicles", 1, 1000) != 1:
         raise ValueError(
             f"config[controlled_vehicles] = {config['controlled_vehicles']!r}: highway-env "
             "accepts it, but several controlled vehicles are not yet supported"
         )
-    if _bool(config, "manual_control", "manual_control"):
+    if as_bool(config, "manual_control", "manual_control"):
         raise ValueError("config[manual_control] = True: there is no keyboard control here")
     for key in ("show_trajectories",):
-        if _bool(config, key, key):
+        if as_bool(config, key, key):
             raise ValueError(f"config[{key}] = True: our renderer draws no trajectories")
     destination = config["destination"]
     if destination not in (None, "", "o0", "o1", "o2", "o3"):
-        raise _fail("destination", "None or one of 'o0', 'o1', 'o2', 'o3'", destination)
-    sim = _int(config, "simulation_frequency", "simulation_frequency", 1, 1000)
-    policy = _int(config, "policy_frequency", "policy_frequency", 1, 1000)
+        raise fail("destination", "None or one of 'o0', 'o1', 'o2', 'o3'", destination)
+    sim = as_int(config, "simulation_frequency", "simulation_frequency", 1, 1000)
+    policy = as_int(config, "policy_frequency", "policy_frequency", 1, 1000)
     if policy > sim:
-        raise _fail("policy_frequency", f"at most simulation_frequency ({sim})", policy)
+        raise fail("policy_frequency", f"at most simulation_frequency ({sim})", policy)
     return {
-        "duration_s": _number(config, "duration", "duration", 0.0),
+        "duration_s": as_number(config, "duration", "duration", 0.0),
         "simulation_frequency_hz": sim,
         "policy_frequency_hz": policy,
-        "initial_vehicle_count": _int(
+        "initial_vehicle_count": as_int(
             config, "initial_vehicle_count", "initial_vehicle_count", 0, 10_000
         ),
-        "spawn_probability": _number(config, "spawn_probability", "spawn_probability", 0.0, 1.0),
+        "spawn_probability": as_number(config, "spawn_probability", "spawn_probability", 0.0, 1.0),
         "destination": destination or "",  # "": drawn per episode, as highway-env's None
-        "collision_reward": _number(config, "collision_reward", "collision_reward"),
-        "high_speed_reward": _number(config, "high_speed_reward", "high_speed_reward"),
-        "arrived_reward": _number(config, "arrived_reward", "arrived_reward"),
-        "reward_speed_range_mps": _pair(config["reward_speed_range"], "reward_speed_range"),
-        "normalize_reward": _bool(config, "normalize_reward", "normalize_reward"),
-        "offroad_terminal": _bool(config, "offroad_terminal", "offroad_terminal"),
-        "neighbour_vehicles_connected_lanes": _bool(
+        "collision_reward": as_number(config, "collision_reward", "collision_reward"),
+        "high_speed_reward": as_number(config, "high_speed_reward", "high_speed_reward"),
+        "arrived_reward": as_number(config, "arrived_reward", "arrived_reward"),
+        "reward_speed_range_mps": pair(config["reward_speed_range"], "reward_speed_range"),
+        "normalize_reward": as_bool(config, "normalize_reward", "normalize_reward"),
+        "offroad_terminal": as_bool(config, "offroad_terminal", "offroad_terminal"),
+        "neighbour_vehicles_connected_lanes": as_bool(
             config, "neighbour_vehicles_connected_lanes", "neighbour_vehicles_connected_lanes"
         ),
         "action": action_config(config["action"]),
@@ -342,6 +150,6 @@ def to_core_config(config: Mapping[str, Any], quirks: Any = "highway_env_1_12") 
 
 def frame_size(config: Mapping[str, Any]) -> tuple[int, int]:
     """Our renderer's frame size from highway-env's ``screen_width`` / ``screen_height``."""
-    w = _int(config, "screen_width", "screen_width", 16, 8192)
-    h = _int(config, "screen_height", "screen_height", 16, 8192)
+    w = as_int(config, "screen_width", "screen_width", 16, 8192)
+    h = as_int(config, "screen_height", "screen_height", 16, 8192)
     return w, h

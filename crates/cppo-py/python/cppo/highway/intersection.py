@@ -10,10 +10,11 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 
 from cppo import _core
+from cppo.highway import actions as he_actions
 from cppo.highway import config as he_config
+from cppo.highway import observations as he_observations
 from cppo.seeding import HIGHWAY_SEED_BITS, check_seed, core_reset
 
 
@@ -69,11 +70,11 @@ class IntersectionEnv(gym.Env):
         self._frame = he_config.frame_size(self.config)
         # highway-env's update_metadata: two frames per decision played back in real time.
         self.metadata = {**self.metadata, "render_fps": 2 * self.config["policy_frequency"]}
-        self._shape = tuple(self._core.obs_shape)
-        self.observation_space = spaces.Box(
-            low=-np.inf, high=np.inf, shape=self._shape, dtype=np.float32
+        self.observation_space = he_observations.observation_space(
+            self._core, core_config["observation"]
         )
-        self.action_space = spaces.Discrete(self._core.num_actions)
+        self._shape = self.observation_space.shape
+        self.action_space = he_actions.action_space(self._core)
         self.action_names = list(self._core.action_names)
 
     def reset(
@@ -87,11 +88,11 @@ class IntersectionEnv(gym.Env):
         if options:
             raise ValueError(f"reset options: expected only 'config', got {sorted(options)}")
         self._define_spaces()
-        obs = core_reset(self, seed).reshape(self._shape)
-        info = self._info(self._core.last_info(), action=int(self.action_space.sample()))
+        obs = he_observations.as_numpy(core_reset(self, seed), self.observation_space)
+        info = self._info(self._core.last_info(), action=self.action_space.sample())
         return obs, info
 
-    def _info(self, core_info: dict[str, Any], action: int) -> dict[str, Any]:
+    def _info(self, core_info: dict[str, Any], action: Any) -> dict[str, Any]:
         rewards = core_info["rewards"]
         agent_reward = core_info["reward"]
         return {
@@ -109,10 +110,11 @@ class IntersectionEnv(gym.Env):
         }
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        obs, reward, terminated, truncated, core_info = self._core.step(action)
+        obs, reward, terminated, truncated, core_info = he_actions.step_core(self._core, action)
         core_info = {**core_info, "reward": reward}
-        info = self._info(core_info, action=int(action))
-        return obs.reshape(self._shape), reward, terminated, truncated, info
+        info = self._info(core_info, action=action)
+        obs = he_observations.as_numpy(obs, self.observation_space)
+        return obs, reward, terminated, truncated, info
 
     def render(self) -> np.ndarray | None:
         if self.render_mode == "rgb_array":

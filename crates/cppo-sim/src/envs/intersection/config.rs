@@ -2,9 +2,12 @@
 //! appended, intersection-v0's defaults, and a `validate()` that names the bad field.
 
 use super::reward::IntersectionRewardParams;
+use crate::action::{
+    ActionKind, ContinuousActionConfig, DEFAULT_ACTIONS_PER_AXIS, MAX_ACTIONS_PER_AXIS,
+};
 use crate::episode::{meta_action_names, EpisodeConfig};
 use crate::observation::{
-    Feature, KinematicsConfig, ObservationOrder, DEFAULT_PERCEPTION_DISTANCE_M,
+    Feature, KinematicsConfig, ObservationKind, ObservationOrder, DEFAULT_PERCEPTION_DISTANCE_M,
 };
 use crate::quirks::Quirks;
 use crate::road::regulation::RegulationParams;
@@ -26,49 +29,114 @@ pub const MAX_OBSERVED_VEHICLES: usize = crate::episode::MAX_OBSERVED_VEHICLES;
 pub const MAX_FEATURES: usize = 64;
 pub const MAX_TARGET_SPEEDS: usize = 64;
 
-/// `config["action"]`: highway-env's `DiscreteMetaAction`.
+/// `config["action"]`: highway-env's action type and its keyword arguments (the keys of
+/// every type side by side; each type reads its own). intersection-v0: `DiscreteMetaAction`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct IntersectionActionConfig {
-    /// LANE_LEFT / LANE_RIGHT. intersection-v0: false.
+    /// `"type"`: `DiscreteMetaAction`, `ContinuousAction` or `DiscreteAction` (the last two
+    /// with `dynamical: False`, on a plain commanded `Vehicle`).
+    #[serde(rename = "type")]
+    pub kind: ActionKind,
+    /// Meta-actions: LANE_LEFT / LANE_RIGHT; continuous: the steering axis.
+    /// intersection-v0: false.
     pub lateral: bool,
-    /// SLOWER / FASTER. intersection-v0: true.
+    /// Meta-actions: SLOWER / FASTER; continuous: the throttle axis. intersection-v0: true.
     pub longitudinal: bool,
-    /// The ego's discrete target speeds (m/s). intersection-v0: [0, 4.5, 9].
+    /// `DiscreteMetaAction`: the ego's discrete target speeds (m/s). intersection-v0:
+    /// [0, 4.5, 9].
     pub target_speeds_mps: Vec<f64>,
+    /// Continuous types: accelerations at −1 and +1 (m/s²). [−5, 5].
+    pub acceleration_range_mps2: [f64; 2],
+    /// Continuous types: steering angles at −1 and +1 (rad). [−π/4, π/4].
+    pub steering_range_rad: [f64; 2],
+    /// `ContinuousAction`: the ego's speed guard [MIN_SPEED, MAX_SPEED] (m/s); `None` keeps
+    /// ±40.
+    pub speed_range_mps: Option<[f64; 2]>,
+    /// Continuous types: clip actions to [−1, 1]. true.
+    pub clip: bool,
+    /// `DiscreteAction`: values per axis. 3.
+    pub actions_per_axis: usize,
 }
 
 impl Default for IntersectionActionConfig {
     fn default() -> Self {
+        let continuous = ContinuousActionConfig::default();
         IntersectionActionConfig {
+            kind: ActionKind::DiscreteMetaAction,
             lateral: false,
             longitudinal: true,
             target_speeds_mps: DEFAULT_TARGET_SPEEDS_MPS.to_vec(),
+            acceleration_range_mps2: continuous.acceleration_range_mps2,
+            steering_range_rad: continuous.steering_range_rad,
+            speed_range_mps: None,
+            clip: true,
+            actions_per_axis: DEFAULT_ACTIONS_PER_AXIS,
         }
     }
 }
 
-/// `config["observation"]`: highway-env's `Kinematics` observation keys (defaults =
-/// intersection-v0's).
+impl IntersectionActionConfig {
+    /// The keys of the continuous types as [`ContinuousActionConfig`] (`DiscreteAction`
+    /// drops `speed_range`, as highway-env's does).
+    pub fn continuous(&self) -> ContinuousActionConfig {
+        ContinuousActionConfig {
+            acceleration_range_mps2: self.acceleration_range_mps2,
+            steering_range_rad: self.steering_range_rad,
+            speed_range_mps: match self.kind {
+                ActionKind::ContinuousAction => self.speed_range_mps,
+                _ => None,
+            },
+            longitudinal: self.longitudinal,
+            lateral: self.lateral,
+            clip: self.clip,
+        }
+    }
+}
+
+/// `config["observation"]`: highway-env's observation type and its keyword arguments (the
+/// keys of every type side by side; each type reads its own). Defaults = intersection-v0's
+/// Kinematics.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct IntersectionObservationConfig {
-    /// Rows, ego included. 15.
+    /// `"type"`: Kinematics, OccupancyGrid, TimeToCollision or LidarObservation.
+    #[serde(rename = "type")]
+    pub kind: ObservationKind,
+    /// Kinematics: rows, ego included. 15.
     pub vehicles_count: usize,
-    /// Columns. presence, x, y, vx, vy, cos_h, sin_h.
+    /// Kinematics and OccupancyGrid: columns / layers. presence, x, y, vx, vy, cos_h, sin_h.
     pub features: Vec<Feature>,
-    /// Normalisation ranges; `None` or empty = highway-env's defaults (x ±200 m, y ±4 m ×
-    /// lanes, vx, vy ±80 m/s). x, y ±100, vx, vy ±20.
+    /// Kinematics and OccupancyGrid: normalisation ranges; `None` or empty = highway-env's
+    /// defaults (Kinematics: x ±200 m, y ±4 m × lanes, vx, vy ±80 m/s; the grid: vx, vy
+    /// ±80 m/s). x, y ±100, vx, vy ±20.
     pub features_range: Option<BTreeMap<Feature, [f64; 2]>>,
-    /// Absolute coordinates for every row. true.
+    /// Kinematics: absolute coordinates for every row (the grid refuses true, as
+    /// highway-env's raises NotImplementedError). true.
     pub absolute: bool,
-    /// "sorted" (highway-env) or "unsorted" (the road's list order; not a highway-env
-    /// value). "sorted".
+    /// Kinematics: "sorted" (highway-env) or "unsorted" (the road's list order; not a
+    /// highway-env value). "sorted".
     pub order: ObservationOrder,
+    /// Kinematics and LidarObservation: normalise.
     pub normalize: bool,
+    /// Kinematics and OccupancyGrid: clip to [−1, 1].
     pub clip: bool,
     pub see_behind: bool,
     pub observe_intentions: bool,
+    /// TimeToCollision: the horizon (s). 10.
+    pub horizon_s: f64,
+    /// LidarObservation: angular sectors. 16.
+    pub cells: usize,
+    /// LidarObservation: range (m). 60.
+    pub maximum_range_m: f64,
+    /// OccupancyGrid: [[x min, x max], [y min, y max]] around the observer (m). ±27.5.
+    pub grid_size_m: [[f64; 2]; 2],
+    /// OccupancyGrid: cell size [x, y] (m). [5, 5].
+    pub grid_step_m: [f64; 2],
+    /// OccupancyGrid: grid axes along the observer's heading. false.
+    pub align_to_vehicle_axes: bool,
+    /// OccupancyGrid: uint8 values in [0, 255] (as f32 here). false.
+    pub as_image: bool,
 }
 
 impl Default for IntersectionObservationConfig {
@@ -101,6 +169,7 @@ impl IntersectionObservationConfig {
     /// The keys of a [`KinematicsConfig`] (its perception distance is not a config key).
     pub fn from_kinematics(k: &KinematicsConfig) -> Self {
         IntersectionObservationConfig {
+            kind: ObservationKind::Kinematics,
             vehicles_count: k.vehicles_count,
             features: k.features.clone(),
             features_range: k
@@ -113,6 +182,13 @@ impl IntersectionObservationConfig {
             clip: k.clip,
             see_behind: k.see_behind,
             observe_intentions: k.observe_intentions,
+            horizon_s: 10.0,
+            cells: 16,
+            maximum_range_m: 60.0,
+            grid_size_m: [[-27.5, 27.5], [-27.5, 27.5]],
+            grid_step_m: [5.0, 5.0],
+            align_to_vehicle_axes: false,
+            as_image: false,
         }
     }
 
@@ -291,6 +367,20 @@ impl IntersectionConfig {
                 "neither",
             ));
         }
+        if a.kind != ActionKind::DiscreteMetaAction {
+            a.continuous()
+                .validate()
+                .map_err(|e| config_error(format!("action.{}", e.field), e.expected, e.got))?;
+        }
+        if a.kind == ActionKind::DiscreteAction
+            && !(1..=MAX_ACTIONS_PER_AXIS).contains(&a.actions_per_axis)
+        {
+            return Err(config_error(
+                "action.actions_per_axis",
+                format!("1 to {MAX_ACTIONS_PER_AXIS}"),
+                a.actions_per_axis,
+            ));
+        }
         if a.target_speeds_mps.is_empty() || a.target_speeds_mps.len() > MAX_TARGET_SPEEDS {
             return Err(config_error(
                 "action.target_speeds_mps",
@@ -311,6 +401,13 @@ impl IntersectionConfig {
             ));
         }
         let o = &self.observation;
+        if o.kind != ObservationKind::Kinematics {
+            return Err(config_error(
+                "observation.type",
+                "Kinematics",
+                o.kind.name(),
+            ));
+        }
         if !(1..=MAX_OBSERVED_VEHICLES).contains(&o.vehicles_count) {
             return Err(config_error(
                 "observation.vehicles_count",
@@ -363,6 +460,7 @@ impl IntersectionConfig {
                 target_speeds_mps: config.action.target_speeds.clone().unwrap_or_else(|| {
                     crate::vehicle::controller::DEFAULT_TARGET_SPEEDS_MPS.to_vec()
                 }),
+                ..IntersectionActionConfig::default()
             },
             observation: IntersectionObservationConfig::from_kinematics(
                 &config.observation.to_kinematics_config(),
@@ -370,6 +468,16 @@ impl IntersectionConfig {
             quirks,
             ..IntersectionConfig::default()
         }
+    }
+
+    /// numpy's shape of the observation of this config.
+    pub fn observation_shape(&self) -> Vec<usize> {
+        super::observer::Observer::new(self, 0).shape()
+    }
+
+    /// Length of the flat observation buffer of this config.
+    pub fn observation_len(&self) -> usize {
+        self.observation_shape().iter().product()
     }
 
     /// The reward weights and flags of [`highway_env_intersection_reward`].
@@ -437,7 +545,7 @@ mod tests {
         );
         assert_eq!(c.quirks, Quirks::highway_env_1_12());
         let e = IntersectionEnv::new(c).unwrap();
-        assert_eq!(e.obs_shape(), (15, 7));
+        assert_eq!(e.obs_shape(), vec![15, 7]);
         assert_eq!(e.obs_dim(), 105);
         assert_eq!(e.num_actions(), 3);
         assert_eq!(e.action_names(), vec!["SLOWER", "IDLE", "FASTER"]);

@@ -60,6 +60,7 @@
 //! reused by later spawns and routes are looked up in a cache.
 
 mod config;
+mod observer;
 mod reward;
 mod spawning;
 #[cfg(test)]
@@ -73,13 +74,14 @@ pub use spawning::{
     INITIAL_SPAWN_SPAN_M, SPAWN_OFFSET_M, SPAWN_SPACING_M, SPAWN_SPEED_MPS, WARM_UP_S,
 };
 
+use crate::action::{ActionKind, ContinuousActionConfig};
 use crate::episode::{initial_world, EpisodeFile};
 use crate::numpy_random::{Generator, SeedSequence};
-use crate::observation::{observe, KinematicsConfig, ObservationScratch};
 use crate::road::network::RoadNetwork;
 use crate::vehicle::controller::MetaAction;
-use crate::vehicle::{Vehicle, VehicleKind, VehicleParams};
+use crate::vehicle::{LowLevelAction, Vehicle, VehicleKind, VehicleParams};
 use crate::world::{is_leaving, SimClock, World};
+use observer::Observer;
 use spawning::{
     finite_or_zero, remove_near_ego, reserve_world, spawn_vehicle, SpawnArgs, Traffic, OUTER_NODES,
     PREALLOCATED_ROUTES,
@@ -119,9 +121,47 @@ pub enum IntersectionEnvError {
     BadBuffer { got: usize, expected: usize },
     #[error("cannot re-create the recorded episode: {0}")]
     Recording(String),
+    /// The action type of the episode, and what the call needs.
+    #[error("this env's action type is {0}: {1}")]
+    WrongActionType(&'static str, &'static str),
+    /// A continuous action of the wrong length or with a non-finite value.
+    #[error("continuous action {got:?}: expected {expected} finite values")]
+    BadContinuousAction { got: Vec<f64>, expected: usize },
 }
 
 /// One cached `plan_route_to` result.
+
+/// How the ego's actions are executed (`config["action"]["type"]`).
+#[derive(Debug, Clone)]
+enum EgoControls {
+    /// `DiscreteMetaAction`: the meta-actions by index.
+    Meta(Vec<MetaAction>),
+    /// `ContinuousAction`.
+    Continuous(ContinuousActionConfig),
+    /// `DiscreteAction`: the command of each action index.
+    Discrete(Vec<LowLevelAction>),
+}
+
+impl EgoControls {
+    fn of(cfg: &IntersectionConfig) -> Self {
+        let a = &cfg.action;
+        match a.kind {
+            ActionKind::DiscreteMetaAction => EgoControls::Meta(cfg.meta_actions()),
+            ActionKind::ContinuousAction => EgoControls::Continuous(a.continuous()),
+            ActionKind::DiscreteAction => {
+                EgoControls::Discrete(a.continuous().discrete_commands(a.actions_per_axis))
+            }
+        }
+    }
+}
+
+/// One decision's input: a meta-action, or a low-level command with `ContinuousAction`'s
+/// speed guard.
+#[derive(Debug, Clone, Copy)]
+enum EgoInput {
+    Meta(MetaAction),
+    Command(LowLevelAction, Option<[f64; 2]>),
+}
 
 /// highway-env's intersection-v0 environment (see the module docs).
 #[derive(Debug, Clone)]
@@ -130,8 +170,8 @@ pub struct IntersectionEnv {
     cfg: IntersectionConfig,
     /// The config of the current episode: `cfg`, or a recording's.
     episode: IntersectionConfig,
-    obs_config: KinematicsConfig,
-    actions: Vec<MetaAction>,
+    observer: Observer,
+    controls: EgoControls,
     reward_params: IntersectionRewardParams,
     stock_network: RoadNetwork,
     world: World,
@@ -140,7 +180,6 @@ pub struct IntersectionEnv {
     /// highway-env's `np_random`: every draw of a reset and of the end-of-step spawns.
     rng: Generator,
     traffic: Traffic,
-    obs_scratch: ObservationScratch,
     removed: Vec<u32>,
     removed_vehicles: Vec<Vehicle>,
     ego_id: u32,
@@ -158,8 +197,8 @@ impl IntersectionEnv {
         reserve_world(&mut world);
         let traffic = Traffic::new(&stock_network);
         Ok(IntersectionEnv {
-            obs_config: cfg.observation.to_kinematics(),
-            actions: cfg.meta_actions(),
+            observer: Observer::new(&cfg, PREALLOCATED_ROUTES),
+            controls: EgoControls::of(&cfg),
             reward_params: cfg.reward_params(),
             episode: cfg.clone(),
             cfg,
@@ -168,7 +207,6 @@ impl IntersectionEnv {
             world_is_stock: true,
             rng: Generator::from_seed(0),
             traffic,
-            obs_scratch: ObservationScratch::with_capacity(PREALLOCATED_ROUTES),
             removed: Vec::with_capacity(PREALLOCATED_ROUTES),
             removed_vehicles: Vec::with_capacity(PREALLOCATED_ROUTES),
             ego_id: 0,
@@ -198,28 +236,48 @@ impl IntersectionEnv {
         &self.episode
     }
 
-    /// (rows, features) of the observation of the current episode. (15, 7) by default.
-    pub fn obs_shape(&self) -> (usize, usize) {
-        (
-            self.obs_config.vehicles_count,
-            self.obs_config.features.len(),
-        )
+    /// numpy's shape of the observation of the current episode: (rows, features) = (15, 7)
+    /// by default.
+    pub fn obs_shape(&self) -> Vec<usize> {
+        self.observer.shape()
     }
 
     /// Length of the observation buffer: rows × features. 105 by default.
     pub fn obs_dim(&self) -> usize {
-        self.obs_config.len()
+        self.observer.len()
     }
 
     /// Number of discrete actions of the current episode: 3 (SLOWER, IDLE, FASTER) by
-    /// default, 5 with lateral actions.
+    /// default, 5 with lateral actions, `actions_per_axis^axes` for `DiscreteAction`, 0 for
+    /// `ContinuousAction`.
     pub fn num_actions(&self) -> usize {
-        self.actions.len()
+        match &self.controls {
+            EgoControls::Meta(actions) => actions.len(),
+            EgoControls::Discrete(commands) => commands.len(),
+            EgoControls::Continuous(_) => 0,
+        }
     }
 
-    /// The action names by index (`DiscreteMetaAction`'s order).
+    /// The action type of the current episode.
+    pub fn action_kind(&self) -> ActionKind {
+        self.episode.action.kind
+    }
+
+    /// `ContinuousAction`'s number of axes (1 or 2); `None` for the discrete types.
+    pub fn continuous_action_size(&self) -> Option<usize> {
+        match &self.controls {
+            EgoControls::Continuous(cfg) => Some(cfg.size()),
+            _ => None,
+        }
+    }
+
+    /// The meta-action names by index (`DiscreteMetaAction`'s order); empty for the other
+    /// action types.
     pub fn action_names(&self) -> Vec<&'static str> {
-        self.actions.iter().map(|a| a.name()).collect()
+        match &self.controls {
+            EgoControls::Meta(actions) => actions.iter().map(|a| a.name()).collect(),
+            _ => Vec::new(),
+        }
     }
 
     /// The simulation state.
@@ -259,8 +317,8 @@ impl IntersectionEnv {
 
     /// Make `cfg` the config of the coming episode.
     fn adopt(&mut self, cfg: IntersectionConfig) {
-        self.obs_config = cfg.observation.to_kinematics();
-        self.actions = cfg.meta_actions();
+        self.observer = Observer::new(&cfg, PREALLOCATED_ROUTES);
+        self.controls = EgoControls::of(&cfg);
         self.reward_params = cfg.reward_params();
         self.episode = cfg;
     }
@@ -287,7 +345,7 @@ impl IntersectionEnv {
         seed: u128,
         obs: &mut [f32],
     ) -> Result<(), IntersectionEnvError> {
-        Self::check_buffer(obs, self.cfg.observation.len())?;
+        Self::check_buffer(obs, self.cfg.observation_len())?;
         self.rng = Generator::from_seed_sequence(&SeedSequence::new(seed));
         self.reset_continue(obs)
     }
@@ -295,7 +353,7 @@ impl IntersectionEnv {
     /// Start an episode without reseeding: highway-env's `reset()` after an earlier seeded
     /// one, the generator going on where the last episode left it (seed 0 before any).
     pub fn reset_continue(&mut self, obs: &mut [f32]) -> Result<(), IntersectionEnvError> {
-        Self::check_buffer(obs, self.cfg.observation.len())?;
+        Self::check_buffer(obs, self.cfg.observation_len())?;
         // reset_inner borrows self mutably: draw from a copy of the (small, plain) state.
         let mut rng = self.rng.clone();
         self.reset_inner(&mut rng, obs);
@@ -312,7 +370,7 @@ impl IntersectionEnv {
         draws: &mut dyn IntersectionDraws,
         obs: &mut [f32],
     ) -> Result<(), IntersectionEnvError> {
-        Self::check_buffer(obs, self.cfg.observation.len())?;
+        Self::check_buffer(obs, self.cfg.observation_len())?;
         self.reset_inner(draws, obs);
         Ok(())
     }
@@ -381,17 +439,32 @@ impl IntersectionEnv {
         // `60 + 5 * np_random.normal(1)`, normal(1) = 1 + 1·z.
         let s = EGO_LONGITUDINAL_M + EGO_LONGITUDINAL_SCALE_M * (1.0 + z);
         let ego_id = self.traffic.next_id;
-        let mut ego = Vehicle::ego(
-            ego_id,
-            network,
-            lane.position(s, 0.0),
-            lane.heading_at(EGO_LONGITUDINAL_M),
-            lane.speed_limit_mps,
-            None,
-            &self.episode.action.target_speeds_mps,
-            VehicleParams::HIGHWAY_ENV,
-        );
+        let position = lane.position(s, 0.0);
+        let heading = lane.heading_at(EGO_LONGITUDINAL_M);
+        let mut ego = match self.controls {
+            EgoControls::Meta(_) => Vehicle::ego(
+                ego_id,
+                network,
+                position,
+                heading,
+                lane.speed_limit_mps,
+                None,
+                &self.episode.action.target_speeds_mps,
+                VehicleParams::HIGHWAY_ENV,
+            ),
+            // A plain `Vehicle` has no `plan_route_to`: highway-env's AttributeError leaves
+            // it without a route (the destination was drawn all the same).
+            _ => Vehicle::commanded(
+                ego_id,
+                network,
+                position,
+                heading,
+                lane.speed_limit_mps,
+                VehicleParams::HIGHWAY_ENV,
+            ),
+        };
         if let Some(dest) = destination_arm
+            .filter(|_| ego.kind == VehicleKind::Mdp)
             .and_then(|a| OUTER_NODES.get(usize::from(a)))
             .and_then(|name| network.node_id(name))
         {
@@ -427,7 +500,7 @@ impl IntersectionEnv {
         let cfg = IntersectionConfig::from_recording(&file.config, self.cfg.quirks);
         cfg.validate()
             .map_err(|e| recording_err(&format!("config.{e}")))?;
-        Self::check_buffer(obs, cfg.observation.len())?;
+        Self::check_buffer(obs, cfg.observation_len())?;
         let world = initial_world(file, path, self.cfg.quirks).map_err(|e| recording_err(&e))?;
         self.running = false;
         self.clear_world();
@@ -462,37 +535,93 @@ impl IntersectionEnv {
             obs.fill(0.0);
             return;
         };
-        observe(
-            &self.obs_config,
-            &self.world.network,
-            &self.world.vehicles,
-            ego,
-            &self.world.params.quirks,
-            &mut self.obs_scratch,
-            obs,
-        );
+        self.observer.observe(&self.world, ego, obs);
     }
 
-    /// Play `action` for one decision (see the module docs), write the observation of the
-    /// state after it into `obs`, and return highway-env's reward, flags and info.
+    /// Play discrete `action` for one decision (see the module docs): a meta-action index
+    /// (`DiscreteMetaAction`) or an index into `DiscreteAction`'s grid. Writes the
+    /// observation of the state after it into `obs` and returns highway-env's reward, flags
+    /// and info.
     pub fn step(
         &mut self,
         action: u32,
         obs: &mut [f32],
     ) -> Result<IntersectionStepInfo, IntersectionEnvError> {
+        let input = match &self.controls {
+            EgoControls::Meta(actions) => EgoInput::Meta(
+                *actions
+                    .get(action as usize)
+                    .ok_or(IntersectionEnvError::BadAction(action, actions.len()))?,
+            ),
+            EgoControls::Discrete(commands) => EgoInput::Command(
+                *commands
+                    .get(action as usize)
+                    .ok_or(IntersectionEnvError::BadAction(action, commands.len()))?,
+                None,
+            ),
+            EgoControls::Continuous(_) => {
+                return Err(IntersectionEnvError::WrongActionType(
+                    "ContinuousAction",
+                    "call step_continuous",
+                ))
+            }
+        };
+        self.step_with(input, obs)
+    }
+
+    /// Play a `ContinuousAction` for one decision: `action` has one value per axis
+    /// (throttle, then steering). `float32` says the values are numpy float32 (the dtype of
+    /// highway-env's action space), which makes highway-env map them in float32.
+    pub fn step_continuous(
+        &mut self,
+        action: &[f64],
+        float32: bool,
+        obs: &mut [f32],
+    ) -> Result<IntersectionStepInfo, IntersectionEnvError> {
+        let EgoControls::Continuous(cfg) = &self.controls else {
+            return Err(IntersectionEnvError::WrongActionType(
+                self.episode.action.kind.name(),
+                "call step with an action index",
+            ));
+        };
+        if action.len() != cfg.size() || !action.iter().all(|x| x.is_finite()) {
+            return Err(IntersectionEnvError::BadContinuousAction {
+                got: action.to_vec(),
+                expected: cfg.size(),
+            });
+        }
+        let input = EgoInput::Command(cfg.command(action, float32), cfg.speed_range_mps);
+        self.step_with(input, obs)
+    }
+
+    fn step_with(
+        &mut self,
+        input: EgoInput,
+        obs: &mut [f32],
+    ) -> Result<IntersectionStepInfo, IntersectionEnvError> {
         if !self.running {
             return Err(IntersectionEnvError::NotRunning);
         }
-        Self::check_buffer(obs, self.obs_config.len())?;
-        let meta = *self
-            .actions
-            .get(action as usize)
-            .ok_or(IntersectionEnvError::BadAction(action, self.actions.len()))?;
-        if self.world.index_of(self.ego_id).is_none() {
+        Self::check_buffer(obs, self.observer.len())?;
+        let Some(ego) = self.world.index_of(self.ego_id) else {
             self.running = false;
             return Err(IntersectionEnvError::NotRunning);
-        }
-        self.world.policy_step(Some(meta));
+        };
+        let meta = match input {
+            EgoInput::Meta(meta) => Some(meta),
+            EgoInput::Command(command, speed_range) => {
+                // `ActionType.act` on the decision's first frame only stores the command (and
+                // the speed guard), so storing it before the frames is the same.
+                let v = &mut self.world.vehicles[ego];
+                v.action = command;
+                if let Some([min, max]) = speed_range {
+                    v.params.min_speed_mps = min;
+                    v.params.max_speed_mps = max;
+                }
+                None
+            }
+        };
+        self.world.policy_step(meta);
         self.write_observation(obs);
         let Some(info) = self.info() else {
             self.running = false;
@@ -547,7 +676,7 @@ impl IntersectionEnv {
         let traffic = &mut self.traffic;
         let removed = &mut self.removed;
         self.world.vehicles.retain_mut(|v| {
-            let keep = v.kind == VehicleKind::Mdp || (v.has_route && !is_leaving(v, network));
+            let keep = v.is_ego() || (v.has_route && !is_leaving(v, network));
             if !keep {
                 removed.push(v.id);
                 traffic.recycle(v);

@@ -1,4 +1,5 @@
 use super::*;
+use crate::action::ActionKind;
 use crate::math::Vec2;
 use crate::quirks::Quirks;
 use crate::vehicle::controller::plan_route_to;
@@ -496,4 +497,91 @@ fn initial_spawns_use_linspace_and_the_challenger_goes_straight() {
     assert_eq!(challenger.speed, 8.0);
     assert_eq!(e.ego().unwrap().id, 6);
     assert_eq!(w.vehicles.last().unwrap().id, 6, "the ego is appended last");
+}
+
+fn continuous_config(kind: ActionKind) -> IntersectionConfig {
+    IntersectionConfig {
+        initial_vehicle_count: 0,
+        spawn_probability: 0.0,
+        action: IntersectionActionConfig {
+            kind,
+            lateral: true,
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+}
+
+#[test]
+fn continuous_action_drives_a_plain_vehicle_without_a_route() {
+    let (mut e, mut obs) = env(continuous_config(ActionKind::ContinuousAction));
+    assert_eq!(e.num_actions(), 0);
+    assert_eq!(e.continuous_action_size(), Some(2));
+    assert!(e.action_names().is_empty());
+    e.reset(3, &mut obs).unwrap();
+    let ego = e.ego().unwrap();
+    assert_eq!(ego.kind, VehicleKind::Commanded);
+    assert!(ego.route.is_empty() && !ego.has_route);
+    assert_eq!(ego.speed, 10.0);
+    assert_eq!(
+        e.step(0, &mut obs),
+        Err(IntersectionEnvError::WrongActionType(
+            "ContinuousAction",
+            "call step_continuous"
+        ))
+    );
+    assert!(matches!(
+        e.step_continuous(&[1.0], false, &mut obs),
+        Err(IntersectionEnvError::BadContinuousAction { expected: 2, .. })
+    ));
+    assert!(e
+        .step_continuous(&[f64::NAN, 0.0], false, &mut obs)
+        .is_err());
+    // Full throttle, no steering: +5 m/s² for 1 s, straight on.
+    let heading = e.ego().unwrap().heading;
+    let info = e.step_continuous(&[1.0, 0.0], false, &mut obs).unwrap();
+    let ego = e.ego().unwrap();
+    assert!((ego.speed - 15.0).abs() < 1e-9, "{}", ego.speed);
+    assert_eq!(ego.heading, heading);
+    assert_eq!(info.speed_mps, ego.speed);
+    // The command is held over the frames: a left turn keeps turning.
+    e.step_continuous(&[0.0, 1.0], false, &mut obs).unwrap();
+    assert!(e.ego().unwrap().heading != heading);
+}
+
+#[test]
+fn continuous_speed_range_guards_the_speed() {
+    let mut cfg = continuous_config(ActionKind::ContinuousAction);
+    cfg.action.lateral = false;
+    cfg.action.speed_range_mps = Some([0.0, 12.0]);
+    let (mut e, mut obs) = env(cfg);
+    e.reset(3, &mut obs).unwrap();
+    for _ in 0..3 {
+        e.step_continuous(&[1.0], false, &mut obs).unwrap();
+    }
+    let ego = e.ego().unwrap();
+    assert_eq!(ego.params.max_speed_mps, 12.0);
+    // Beyond the guard the acceleration becomes max − speed per second: the speed settles
+    // just above 12 instead of reaching 25.
+    assert!(ego.speed < 13.0, "{}", ego.speed);
+}
+
+#[test]
+fn discrete_action_plays_the_grid_commands() {
+    let (mut e, mut obs) = env(continuous_config(ActionKind::DiscreteAction));
+    assert_eq!(e.num_actions(), 9);
+    assert_eq!(e.continuous_action_size(), None);
+    e.reset(3, &mut obs).unwrap();
+    assert_eq!(e.ego().unwrap().kind, VehicleKind::Commanded);
+    assert_eq!(
+        e.step(9, &mut obs),
+        Err(IntersectionEnvError::BadAction(9, 9))
+    );
+    // Action 7 = (acceleration +1 → 5 m/s², steering 0).
+    e.step(7, &mut obs).unwrap();
+    assert!((e.ego().unwrap().speed - 15.0).abs() < 1e-9);
+    assert!(matches!(
+        e.step_continuous(&[0.0, 0.0], false, &mut obs),
+        Err(IntersectionEnvError::WrongActionType("DiscreteAction", _))
+    ));
 }
