@@ -3,8 +3,14 @@
 //! highway-env scenario built on [`crate::world::World`] can reuse them.
 //!
 //! * [`kinematics`]: `KinematicObservation` (`"Kinematics"`), rows of vehicle features.
+//! * [`time_to_collision`]: `TimeToCollisionObservation` (`"TimeToCollision"`), predicted
+//!   collisions per ego speed, lane and time step.
+//! * [`lidar`]: `LidarObservation` (`"LidarObservation"`), distance and relative speed of
+//!   the nearest obstacle per angular sector.
 
 pub mod kinematics;
+pub mod lidar;
+pub mod time_to_collision;
 
 pub use kinematics::*;
 

@@ -555,6 +555,79 @@ impl RoadNetwork {
         left.into_iter().chain(right)
     }
 
+    /// highway-env's `all_side_lanes`: every lane of the road of `index`, ids 0, 1, …
+    /// (`index.id` itself included). Empty for a road that does not exist (Python raises).
+    pub fn all_side_lanes(&self, index: LaneIndex) -> impl Iterator<Item = LaneIndex> {
+        let count = self.lanes_count(index.from, index.to);
+        (0..count).map(move |id| LaneIndex {
+            id: id as u8,
+            ..index
+        })
+    }
+
+    /// highway-env's `is_connected_road`: whether `lane_index_2` is on, or leads to, the
+    /// road of `lane_index_1` or one of the roads within `depth` roads of it, following
+    /// `route` where it continues from lane 1 and every outgoing road where it does not.
+    /// `same_lane` also asks for equal lane ids. An empty `route` is Python's `None`.
+    ///
+    /// Literal recursion, as in Python: when the route is followed, its entry (whose id may
+    /// be `None`) becomes lane 1, so with `same_lane` a `None` id matches no lane.
+    pub fn is_connected_road(
+        &self,
+        lane_index_1: LaneIndex,
+        lane_index_2: LaneIndex,
+        route: &[RouteEntry],
+        same_lane: bool,
+        depth: u32,
+    ) -> bool {
+        self.is_connected_entry(
+            lane_index_1.to_route_entry(),
+            lane_index_2,
+            route,
+            same_lane,
+            depth,
+        )
+    }
+
+    fn is_connected_entry(
+        &self,
+        lane_1: RouteEntry,
+        lane_2: LaneIndex,
+        route: &[RouteEntry],
+        same_lane: bool,
+        depth: u32,
+    ) -> bool {
+        let ids_match = !same_lane || lane_1.id == Some(lane_2.id);
+        // is_same_road(lane_2, lane_1) or is_leading_to_road(lane_2, lane_1).
+        if (lane_2.from == lane_1.from && lane_2.to == lane_1.to || lane_2.to == lane_1.from)
+            && ids_match
+        {
+            return true;
+        }
+        if depth == 0 {
+            return false;
+        }
+        match route.first() {
+            // The route starts on lane 1's road: skip that entry.
+            Some(head) if head.from == lane_1.from && head.to == lane_1.to => {
+                self.is_connected_entry(lane_1, lane_2, &route[1..], same_lane, depth)
+            }
+            // The route continues from lane 1's road: follow it.
+            Some(head) if head.from == lane_1.to => {
+                self.is_connected_entry(*head, lane_2, &route[1..], same_lane, depth - 1)
+            }
+            // Every road leaving the end of lane 1's road, with lane 1's id.
+            _ => self.outgoing(lane_1.to).any(|next| {
+                let entry = RouteEntry {
+                    from: lane_1.to,
+                    to: next,
+                    id: lane_1.id,
+                };
+                self.is_connected_entry(entry, lane_2, route, same_lane, depth - 1)
+            }),
+        }
+    }
+
     /// highway-env's `position_heading_along_route` with the two-lane fix (two-lane spec
     /// §4): a `None` id becomes `current.id` if that id exists on the *route* road, else 0.
     /// While more than one entry remains and `s` exceeds the entry's lane length, subtract
@@ -706,6 +779,83 @@ mod tests {
         assert_eq!(net.side_lanes(a_b0).collect::<Vec<_>>(), vec![a_b1]);
         assert_eq!(net.side_lanes(a_b1).collect::<Vec<_>>(), vec![a_b0]);
         assert_eq!(net.side_lanes(b_c0).count(), 0);
+    }
+
+    #[test]
+    fn all_side_lanes_lists_the_whole_road() {
+        let net = RoadNetwork::intersection(2);
+        let inbound = net.lane_index("o0", "ir0", 1).unwrap();
+        let ids: Vec<u8> = net.all_side_lanes(inbound).map(|k| k.id).collect();
+        assert_eq!(ids, [0, 1]);
+        assert!(net
+            .all_side_lanes(inbound)
+            .all(|k| (k.from, k.to) == (inbound.from, inbound.to)));
+        let turn = net.lane_index("ir0", "il3", 0).unwrap();
+        assert_eq!(net.all_side_lanes(turn).collect::<Vec<_>>(), vec![turn]);
+        let missing = LaneIndex::new(inbound.to, inbound.from, 0);
+        assert_eq!(net.all_side_lanes(missing).count(), 0);
+    }
+
+    /// Expected values printed by highway-env 1.12.1's `RoadNetwork.is_connected_road` on
+    /// intersection-v0's network: (lane 1, lane 2, route, depth, result, same_lane result).
+    #[test]
+    fn is_connected_road_matches_highway_env() {
+        let net = stock();
+        let lane = |f: &str, t: &str| net.lane_index(f, t, 0).unwrap();
+        let entry = |f: &str, t: &str| RouteEntry {
+            id: None,
+            ..lane(f, t).to_route_entry()
+        };
+        let to_o1 = [entry("o0", "ir0"), entry("ir0", "il1"), entry("il1", "o1")];
+        let to_o2 = [entry("o0", "ir0"), entry("ir0", "il2")];
+        let o0 = lane("o0", "ir0");
+        type Case<'a> = (LaneIndex, LaneIndex, &'a [RouteEntry], u32, bool, bool);
+        let cases: [Case; 12] = [
+            (o0, lane("il1", "o1"), &to_o1, 3, true, false),
+            (o0, lane("il1", "o1"), &[], 3, true, true),
+            (o0, lane("il1", "o1"), &[], 2, true, true),
+            (o0, lane("o1", "ir1"), &[], 3, true, true),
+            (o0, lane("ir1", "il0"), &to_o1, 3, false, false),
+            (o0, lane("ir2", "il1"), &to_o1, 3, true, false),
+            (o0, lane("ir2", "il1"), &to_o1, 1, false, false),
+            (o0, lane("o2", "ir2"), &to_o1, 3, false, false),
+            (o0, lane("il2", "o2"), &to_o1, 3, false, false),
+            (o0, lane("il2", "o2"), &to_o2, 3, true, false),
+            (
+                o0,
+                lane("il2", "o2"),
+                &[entry("ir0", "il1")],
+                3,
+                false,
+                false,
+            ),
+            (
+                lane("ir0", "il1"),
+                lane("o1", "ir1"),
+                &[lane("ir0", "il1").to_route_entry()],
+                3,
+                true,
+                true,
+            ),
+        ];
+        for (k, (l1, l2, route, depth, want, want_same)) in cases.into_iter().enumerate() {
+            assert_eq!(
+                net.is_connected_road(l1, l2, route, false, depth),
+                want,
+                "case {k}"
+            );
+            assert_eq!(
+                net.is_connected_road(l1, l2, route, true, depth),
+                want_same,
+                "case {k}, same_lane"
+            );
+        }
+        // Depth 0 only looks at the road itself and the roads leading into it.
+        let turn = lane("ir0", "il1");
+        assert!(net.is_connected_road(o0, o0, &[], false, 0));
+        assert!(net.is_connected_road(turn, o0, &[], false, 0));
+        assert!(!net.is_connected_road(turn, lane("il1", "o1"), &[], false, 0));
+        assert!(net.is_connected_road(turn, lane("il1", "o1"), &[], false, 1));
     }
 
     #[test]
