@@ -53,6 +53,10 @@ pub enum Feature {
     LongOff,
     LatOff,
     AngOff,
+    /// OccupancyGrid only: 1 in the cells a lane waypoint falls in. Not a vehicle feature
+    /// (`Vehicle.to_dict` has no such key): highway-env's Kinematics raises a KeyError on it,
+    /// so [`KinematicsConfig::validate`] rejects it.
+    OnRoad,
 }
 
 impl Feature {
@@ -72,6 +76,7 @@ impl Feature {
             Feature::LongOff => "long_off",
             Feature::LatOff => "lat_off",
             Feature::AngOff => "ang_off",
+            Feature::OnRoad => "on_road",
         }
     }
 
@@ -80,7 +85,7 @@ impl Feature {
         Feature::ALL.iter().copied().find(|f| f.name() == name)
     }
 
-    pub const ALL: [Feature; 13] = [
+    pub const ALL: [Feature; 14] = [
         Feature::Presence,
         Feature::X,
         Feature::Y,
@@ -94,6 +99,7 @@ impl Feature {
         Feature::LongOff,
         Feature::LatOff,
         Feature::AngOff,
+        Feature::OnRoad,
     ];
 
     /// Whether `absolute = false` makes this feature relative to the observer.
@@ -213,6 +219,12 @@ impl KinematicsConfig {
         if self.features.is_empty() {
             return err("features", "at least one feature");
         }
+        if self.features.contains(&Feature::OnRoad) {
+            return err(
+                "features",
+                "vehicle features only (on_road is an OccupancyGrid layer)",
+            );
+        }
         if self.vehicles_count == 0 {
             return err("vehicles_count", "at least 1 (the observer's row)");
         }
@@ -285,6 +297,8 @@ pub(crate) fn feature_value(
                 _ => wrap_to_pi(v.heading - lane.heading_at(s)),
             }
         }
+        // No vehicle has this key; validated configs never ask for it.
+        Feature::OnRoad => f64::NAN,
     }
 }
 
@@ -549,5 +563,13 @@ mod tests {
             ..KinematicsConfig::intersection()
         };
         assert!(bad.validate().unwrap_err().to_string().contains("x"));
+        // highway-env's Kinematics fails with a KeyError on on_road.
+        let mut bad = KinematicsConfig::intersection();
+        bad.features.push(Feature::OnRoad);
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("features: vehicle features only"));
     }
 }

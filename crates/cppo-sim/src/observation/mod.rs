@@ -3,6 +3,8 @@
 //! highway-env scenario built on [`crate::world::World`] can reuse them.
 //!
 //! * [`kinematics`]: `KinematicObservation` (`"Kinematics"`), rows of vehicle features.
+//! * [`occupancy_grid`]: `OccupancyGridObservation` (`"OccupancyGrid"`), vehicle features
+//!   and the road on a grid of cells around the observer.
 //! * [`time_to_collision`]: `TimeToCollisionObservation` (`"TimeToCollision"`), predicted
 //!   collisions per ego speed, lane and time step.
 //! * [`lidar`]: `LidarObservation` (`"LidarObservation"`), distance and relative speed of
@@ -10,6 +12,7 @@
 
 pub mod kinematics;
 pub mod lidar;
+pub mod occupancy_grid;
 pub mod time_to_collision;
 
 pub use kinematics::*;
