@@ -153,9 +153,12 @@ impl StockEnv {
             Some(r) => r.is_empty() || r.contains_key(f),
         };
         o.features.iter().all(|f| match f {
-            Feature::Presence | Feature::CosH | Feature::SinH | Feature::CosD | Feature::SinD => {
-                true
-            }
+            Feature::Presence
+            | Feature::CosH
+            | Feature::SinH
+            | Feature::CosD
+            | Feature::SinD
+            | Feature::OnRoad => true,
             Feature::X | Feature::Y | Feature::Vx | Feature::Vy => {
                 o.normalize && o.clip && ranged(f)
             }

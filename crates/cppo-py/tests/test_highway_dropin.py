@@ -52,6 +52,31 @@ ACCEPTED = {
             "clip": False,
         }
     },
+    "occupancy grid": {"observation": {"type": "OccupancyGrid"}},
+    "occupancy grid, aligned, as image": {
+        "observation": {
+            "type": "OccupancyGrid",
+            "features": ["presence", "x", "y", "on_road"],
+            "features_range": {"x": [-30, 30], "y": [-30, 30]},
+            "grid_step": [2, 2],
+            "align_to_vehicle_axes": True,
+            "as_image": True,
+        }
+    },
+    "time to collision": {"observation": {"type": "TimeToCollision"}},
+    "time to collision, 2 Hz, horizon 5": {
+        "observation": {"type": "TimeToCollision", "horizon": 5},
+        "policy_frequency": 2,
+    },
+    "lidar": {"observation": {"type": "LidarObservation"}},
+    "lidar, raw, 32 cells": {
+        "observation": {
+            "type": "LidarObservation",
+            "cells": 32,
+            "maximum_range": 40,
+            "normalize": False,
+        }
+    },
     "discrete action": {"action": {"type": "DiscreteAction"}},
     "discrete action, 5 steering values": {
         "action": {"type": "DiscreteAction", "longitudinal": False, "actions_per_axis": 5}
@@ -59,9 +84,6 @@ ACCEPTED = {
 }
 
 NOT_YET = {
-    "OccupancyGrid": {"observation": {"type": "OccupancyGrid"}},
-    "TimeToCollision": {"observation": {"type": "TimeToCollision"}},
-    "LidarObservation": {"observation": {"type": "LidarObservation"}},
     "controlled_vehicles": {"controlled_vehicles": 2},
 }
 
@@ -152,6 +174,13 @@ def test_what_we_cannot_honour_yet_is_a_clear_error(name):
         ),
         ({"destination": "o9"}, "destination"),
         ({"action": {"type": "ContinuousAction", "dynamical": True}}, "action.dynamical"),
+        ({"observation": {"type": "OccupancyGrid", "absolute": True}}, "observation.absolute"),
+        ({"observation": {"type": "OccupancyGrid", "grid_step": [0, 5]}}, "observation.grid_step"),
+        ({"observation": {"type": "LidarObservation", "cells": 0}}, "observation.cells"),
+        (
+            {"observation": {"type": "TimeToCollision"}, "action": {"type": "ContinuousAction"}},
+            "observation.type",
+        ),
         ({"action": {"type": "ContinuousAction", "speed_range": [9, 1]}}, "action.speed_range"),
         ({"action": {"type": "DiscreteAction", "actions_per_axis": 0}}, "action.actions_per_axis"),
         ({"policy_frequency": 30}, "policy_frequency"),

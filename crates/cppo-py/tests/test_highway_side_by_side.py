@@ -51,6 +51,56 @@ CONFIGS = {
         {"observation": {"type": "Kinematics"}},
         25,
     ),
+    "continuous actions (float32, as action_space.sample() gives)": (
+        {"action": {"type": "ContinuousAction"}},
+        50,
+    ),
+    "continuous throttle only, speed range, 20 s": (
+        {
+            "action": {"type": "ContinuousAction", "lateral": False, "speed_range": [0, 12]},
+            "duration": 20,
+        },
+        15,
+    ),
+    "discrete actions, 4 per axis": (
+        {"action": {"type": "DiscreteAction", "actions_per_axis": 4}},
+        25,
+    ),
+    "time to collision": ({"observation": {"type": "TimeToCollision"}}, 50),
+    "time to collision, 2 Hz, horizon 5, lateral actions": (
+        {
+            "observation": {"type": "TimeToCollision", "horizon": 5},
+            "policy_frequency": 2,
+            "action": {"type": "DiscreteMetaAction", "lateral": True, "target_speeds": [0, 4.5, 9]},
+        },
+        15,
+    ),
+    "lidar": ({"observation": {"type": "LidarObservation"}}, 50),
+    "lidar, raw, 32 cells": (
+        {
+            "observation": {
+                "type": "LidarObservation",
+                "cells": 32,
+                "maximum_range": 40,
+                "normalize": False,
+            }
+        },
+        15,
+    ),
+    "occupancy grid": ({"observation": {"type": "OccupancyGrid"}}, 50),
+    "occupancy grid, aligned, x/y ranges, as image": (
+        {
+            "observation": {
+                "type": "OccupancyGrid",
+                "features": ["presence", "x", "y", "vx", "cos_h", "on_road"],
+                "features_range": {"x": [-30, 30], "y": [-30, 30], "vx": [-20, 20]},
+                "grid_step": [2, 2],
+                "align_to_vehicle_axes": True,
+                "as_image": True,
+            }
+        },
+        15,
+    ),
     "dense, 5 Hz decisions": (
         {"initial_vehicle_count": 16, "spawn_probability": 0.9, "policy_frequency": 5},
         25,

@@ -124,6 +124,15 @@ def to_core_config(config: Mapping[str, Any], quirks: Any = "highway_env_1_12") 
     policy = as_int(config, "policy_frequency", "policy_frequency", 1, 1000)
     if policy > sim:
         raise fail("policy_frequency", f"at most simulation_frequency ({sim})", policy)
+    action = action_config(config["action"])
+    observation = observation_config(config["observation"])
+    if observation["type"] == "TimeToCollision" and action["type"] != "DiscreteMetaAction":
+        # highway-env's TTC reads the ego's target speeds: an AttributeError on a plain Vehicle.
+        raise fail(
+            "observation.type",
+            "an action type with an MDPVehicle ego (DiscreteMetaAction) for TimeToCollision",
+            action["type"],
+        )
     return {
         "duration_s": as_number(config, "duration", "duration", 0.0),
         "simulation_frequency_hz": sim,
@@ -142,8 +151,8 @@ def to_core_config(config: Mapping[str, Any], quirks: Any = "highway_env_1_12") 
         "neighbour_vehicles_connected_lanes": as_bool(
             config, "neighbour_vehicles_connected_lanes", "neighbour_vehicles_connected_lanes"
         ),
-        "action": action_config(config["action"]),
-        "observation": observation_config(config["observation"]),
+        "action": action,
+        "observation": observation,
         "quirks": quirks,
     }
 

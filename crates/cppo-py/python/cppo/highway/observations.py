@@ -67,9 +67,9 @@ OCCUPANCY_GRID_DEFAULTS: dict[str, Any] = {
 #: highway-env's observation types, and what this package does with each.
 OBSERVATION_TYPES = {
     "Kinematics": None,
-    "OccupancyGrid": "not yet supported",
-    "TimeToCollision": "not yet supported",
-    "LidarObservation": "not yet supported",
+    "OccupancyGrid": None,
+    "TimeToCollision": None,
+    "LidarObservation": None,
     "GrayscaleObservation": "needs pygame's pixels, which this package does not draw",
     "KinematicsGoal": "not an intersection observation",
     "AttributesObservation": "not an intersection observation",

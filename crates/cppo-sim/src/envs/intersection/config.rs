@@ -6,6 +6,9 @@ use crate::action::{
     ActionKind, ContinuousActionConfig, DEFAULT_ACTIONS_PER_AXIS, MAX_ACTIONS_PER_AXIS,
 };
 use crate::episode::{meta_action_names, EpisodeConfig};
+use crate::observation::lidar::LidarConfig;
+use crate::observation::occupancy_grid::OccupancyGridConfig;
+use crate::observation::time_to_collision::TimeToCollisionConfig;
 use crate::observation::{
     Feature, KinematicsConfig, ObservationKind, ObservationOrder, DEFAULT_PERCEPTION_DISTANCE_M,
 };
@@ -192,7 +195,38 @@ impl IntersectionObservationConfig {
         }
     }
 
-    /// Length of the observation buffer: rows × features.
+    /// TimeToCollision's keys.
+    pub fn to_time_to_collision(&self) -> TimeToCollisionConfig {
+        TimeToCollisionConfig {
+            horizon_s: self.horizon_s,
+        }
+    }
+
+    /// LidarObservation's keys.
+    pub fn to_lidar(&self) -> LidarConfig {
+        LidarConfig {
+            cells: self.cells,
+            maximum_range_m: self.maximum_range_m,
+            normalize: self.normalize,
+        }
+    }
+
+    /// OccupancyGrid's keys.
+    pub fn to_occupancy_grid(&self) -> OccupancyGridConfig {
+        OccupancyGridConfig {
+            features: self.features.clone(),
+            grid_size_m: self.grid_size_m,
+            grid_step_m: self.grid_step_m,
+            features_range: self.features_range.clone(),
+            absolute: self.absolute,
+            align_to_vehicle_axes: self.align_to_vehicle_axes,
+            clip: self.clip,
+            as_image: self.as_image,
+        }
+    }
+
+    /// Kinematics: length of the observation buffer, rows × features (see
+    /// [`IntersectionConfig::observation_len`] for every type).
     pub fn len(&self) -> usize {
         self.vehicles_count.saturating_mul(self.features.len())
     }
@@ -401,11 +435,40 @@ impl IntersectionConfig {
             ));
         }
         let o = &self.observation;
-        if o.kind != ObservationKind::Kinematics {
+        match o.kind {
+            ObservationKind::Kinematics => {}
+            ObservationKind::TimeToCollision => {
+                if self.action.kind != ActionKind::DiscreteMetaAction {
+                    // highway-env reads the ego's target speeds and speed index.
+                    return Err(config_error(
+                        "observation.type",
+                        "an MDPVehicle ego (DiscreteMetaAction) for TimeToCollision",
+                        self.action.kind.name(),
+                    ));
+                }
+                return o
+                    .to_time_to_collision()
+                    .validate(self.policy_frequency_hz)
+                    .map_err(|e| {
+                        config_error(format!("observation.{}", e.field), e.expected, "-")
+                    });
+            }
+            ObservationKind::LidarObservation => {
+                return o.to_lidar().validate().map_err(|e| {
+                    config_error(format!("observation.{}", e.field), e.expected, "-")
+                });
+            }
+            ObservationKind::OccupancyGrid => {
+                return o.to_occupancy_grid().validate().map_err(|e| {
+                    config_error(format!("observation.{}", e.field), e.expected, "-")
+                });
+            }
+        }
+        if o.features.contains(&Feature::OnRoad) {
             return Err(config_error(
-                "observation.type",
-                "Kinematics",
-                o.kind.name(),
+                "observation.features",
+                "Kinematics features (on_road is an OccupancyGrid layer)",
+                "on_road",
             ));
         }
         if !(1..=MAX_OBSERVED_VEHICLES).contains(&o.vehicles_count) {

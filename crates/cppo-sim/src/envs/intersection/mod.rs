@@ -129,8 +129,6 @@ pub enum IntersectionEnvError {
     BadContinuousAction { got: Vec<f64>, expected: usize },
 }
 
-/// One cached `plan_route_to` result.
-
 /// How the ego's actions are executed (`config["action"]["type"]`).
 #[derive(Debug, Clone)]
 enum EgoControls {

@@ -2,6 +2,13 @@
 //! reusable observation types of [`crate::observation`].
 
 use super::IntersectionConfig;
+use crate::observation::lidar::{observe_lidar, LidarConfig};
+use crate::observation::occupancy_grid::{
+    observe_occupancy_grid, OccupancyGridConfig, OccupancyGridScratch,
+};
+use crate::observation::time_to_collision::{
+    observe_time_to_collision, TimeToCollisionConfig, TimeToCollisionScratch,
+};
 use crate::observation::{observe, KinematicsConfig, ObservationKind, ObservationScratch};
 use crate::world::World;
 
@@ -12,21 +19,46 @@ pub(super) enum Observer {
         cfg: KinematicsConfig,
         scratch: ObservationScratch,
     },
+    TimeToCollision {
+        cfg: TimeToCollisionConfig,
+        policy_frequency_hz: u32,
+        scratch: TimeToCollisionScratch,
+    },
+    Lidar {
+        cfg: LidarConfig,
+    },
+    OccupancyGrid {
+        cfg: OccupancyGridConfig,
+        scratch: OccupancyGridScratch,
+    },
 }
 
 impl Observer {
     /// The observer of `cfg`'s observation type, with buffers for `vehicles` vehicles.
     pub(super) fn new(cfg: &IntersectionConfig, vehicles: usize) -> Observer {
-        match cfg.observation.kind {
+        let o = &cfg.observation;
+        match o.kind {
             ObservationKind::Kinematics => Observer::Kinematics {
-                cfg: cfg.observation.to_kinematics(),
+                cfg: o.to_kinematics(),
                 scratch: ObservationScratch::with_capacity(vehicles),
             },
-            // validate() refuses the others until they are built.
-            _ => Observer::Kinematics {
-                cfg: cfg.observation.to_kinematics(),
-                scratch: ObservationScratch::with_capacity(vehicles),
-            },
+            ObservationKind::TimeToCollision => {
+                let ttc = o.to_time_to_collision();
+                let cells = ttc.len(cfg.policy_frequency_hz);
+                Observer::TimeToCollision {
+                    scratch: TimeToCollisionScratch::with_capacity(vehicles, cells),
+                    cfg: ttc,
+                    policy_frequency_hz: cfg.policy_frequency_hz,
+                }
+            }
+            ObservationKind::LidarObservation => Observer::Lidar { cfg: o.to_lidar() },
+            ObservationKind::OccupancyGrid => {
+                let grid = o.to_occupancy_grid();
+                Observer::OccupancyGrid {
+                    scratch: OccupancyGridScratch::with_capacity(grid.len()),
+                    cfg: grid,
+                }
+            }
         }
     }
 
@@ -34,6 +66,13 @@ impl Observer {
     pub(super) fn shape(&self) -> Vec<usize> {
         match self {
             Observer::Kinematics { cfg, .. } => vec![cfg.vehicles_count, cfg.features.len()],
+            Observer::TimeToCollision {
+                cfg,
+                policy_frequency_hz,
+                ..
+            } => cfg.shape(*policy_frequency_hz).to_vec(),
+            Observer::Lidar { cfg } => cfg.shape().to_vec(),
+            Observer::OccupancyGrid { cfg, .. } => cfg.shape().to_vec(),
         }
     }
 
@@ -44,17 +83,35 @@ impl Observer {
 
     /// Write the observation of `world.vehicles[observer]` into `out` (of [`Self::len`]).
     pub(super) fn observe(&mut self, world: &World, observer: usize, out: &mut [f32]) {
+        let (network, vehicles) = (&world.network, &world.vehicles);
         match self {
             Observer::Kinematics { cfg, scratch } => {
                 observe(
                     cfg,
-                    &world.network,
-                    &world.vehicles,
+                    network,
+                    vehicles,
                     observer,
                     &world.params.quirks,
                     scratch,
                     out,
                 );
+            }
+            Observer::TimeToCollision {
+                cfg,
+                policy_frequency_hz,
+                scratch,
+            } => observe_time_to_collision(
+                cfg,
+                network,
+                vehicles,
+                observer,
+                *policy_frequency_hz,
+                scratch,
+                out,
+            ),
+            Observer::Lidar { cfg } => observe_lidar(cfg, vehicles, observer, out),
+            Observer::OccupancyGrid { cfg, scratch } => {
+                observe_occupancy_grid(cfg, network, vehicles, observer, scratch, out)
             }
         }
     }

@@ -83,6 +83,7 @@ pub(super) fn finite_or_zero(x: f64) -> f64 {
     }
 }
 
+/// One cached `plan_route_to` result.
 #[derive(Debug, Clone)]
 pub(super) struct CachedRoute {
     from: LaneIndex,

@@ -1,6 +1,7 @@
 use super::*;
 use crate::action::ActionKind;
 use crate::math::Vec2;
+use crate::observation::Feature;
 use crate::quirks::Quirks;
 use crate::vehicle::controller::plan_route_to;
 use crate::vehicle::IdmParams;
@@ -584,4 +585,49 @@ fn discrete_action_plays_the_grid_commands() {
         e.step_continuous(&[0.0, 0.0], false, &mut obs),
         Err(IntersectionEnvError::WrongActionType("DiscreteAction", _))
     ));
+}
+
+#[test]
+fn every_observation_type_has_highway_envs_shape() {
+    use crate::observation::ObservationKind;
+    let with = |kind: ObservationKind, policy_frequency_hz: u32| {
+        let mut cfg = IntersectionConfig {
+            policy_frequency_hz,
+            ..Default::default()
+        };
+        cfg.observation.kind = kind;
+        if kind == ObservationKind::OccupancyGrid {
+            cfg.observation.absolute = false;
+            cfg.observation.features = vec![Feature::Presence, Feature::Vx, Feature::OnRoad];
+        }
+        cfg
+    };
+    for (kind, hz, shape) in [
+        (ObservationKind::Kinematics, 1, vec![15, 7]),
+        (ObservationKind::TimeToCollision, 1, vec![3, 3, 10]),
+        (ObservationKind::TimeToCollision, 2, vec![3, 3, 20]),
+        (ObservationKind::LidarObservation, 1, vec![16, 2]),
+        (ObservationKind::OccupancyGrid, 1, vec![3, 11, 11]),
+    ] {
+        let cfg = with(kind, hz);
+        assert_eq!(cfg.observation_shape(), shape, "{kind:?}");
+        let (mut e, mut obs) = env(cfg);
+        assert_eq!(e.obs_shape(), shape);
+        e.reset(4, &mut obs).unwrap();
+        for _ in 0..3 {
+            if e.step(1, &mut obs).is_err() {
+                break;
+            }
+        }
+        assert!(obs.iter().all(|x| x.is_finite()), "{kind:?}");
+    }
+    let mut grid = with(ObservationKind::OccupancyGrid, 1);
+    grid.observation.absolute = true;
+    assert_eq!(grid.validate().unwrap_err().field, "observation.absolute");
+    let mut ttc = with(ObservationKind::TimeToCollision, 1);
+    ttc.action.kind = ActionKind::ContinuousAction;
+    assert_eq!(ttc.validate().unwrap_err().field, "observation.type");
+    let mut kin = IntersectionConfig::default();
+    kin.observation.features.push(Feature::OnRoad);
+    assert_eq!(kin.validate().unwrap_err().field, "observation.features");
 }
