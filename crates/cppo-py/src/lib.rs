@@ -17,6 +17,7 @@ mod errors;
 mod evaluate;
 mod frame;
 mod policy;
+mod stock_batch;
 mod stock_env;
 mod task_env;
 mod threads;
@@ -81,6 +82,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<task_env::TaskEnv>()?;
     m.add_class::<vector_env::BatchedEnv>()?;
     m.add_class::<stock_env::StockEnv>()?;
+    m.add_class::<stock_batch::StockBatch>()?;
     m.add_class::<policy::Policy>()?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(train::train, m)?)?;

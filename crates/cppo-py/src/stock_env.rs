@@ -33,7 +33,7 @@ fn parse_config(text: &str, origin: &str) -> PyResult<IntersectionConfig> {
     Ok(cfg)
 }
 
-fn stock_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<IntersectionConfig> {
+pub(crate) fn stock_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<IntersectionConfig> {
     let Some(config) = config.filter(|c| !c.is_none()) else {
         return Ok(IntersectionConfig::default());
     };
@@ -57,7 +57,7 @@ fn stock_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<IntersectionConfi
     ))
 }
 
-fn stock_error(e: IntersectionEnvError) -> PyErr {
+pub(crate) fn stock_error(e: IntersectionEnvError) -> PyErr {
     match e {
         IntersectionEnvError::NotRunning => PyRuntimeError::new_err(e.to_string()),
         _ => PyValueError::new_err(e.to_string()),

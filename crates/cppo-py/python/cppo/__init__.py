@@ -69,6 +69,7 @@ def _register() -> None:
         _gym.register(
             id="cppo/intersection-v0",
             entry_point="cppo.highway.intersection:IntersectionEnv",
+            vector_entry_point="cppo.highway.vector:IntersectionVectorEnv",
         )
 
 

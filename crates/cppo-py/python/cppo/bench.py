@@ -4,10 +4,11 @@ measured in one run (one JSON object per line).
 Rows: a single task environment stepped from Python (``cppo.IntersectionEnv.step``, and
 through ``gymnasium.make``'s wrappers) against the same loop in Rust, at N_sv 0, 4 and 8;
 ``VectorEnv`` with 16 environments on 1 and 2 threads against the Rust batch; highway-env's
-intersection-v0 scenario from Python against highway-env itself when it is installed. Every
-loop plays the action cycle ``t mod n_actions`` and resets with consecutive seeds, as
-``cppo bench`` does. Each figure is the best of five runs; machines are shared and
-noisy: compare ratios within one run.
+intersection-v0 scenario from Python against highway-env itself when it is installed, and
+``cppo/intersection-v0`` per observation and action type beside highway-env with the same
+config (a fixed cycle of actions of the type's space). Every loop plays the action cycle
+``t mod n_actions`` and resets with consecutive seeds, as ``cppo bench`` does. Each figure of
+ours is the best of five runs; machines are shared and noisy: compare ratios within one run.
 """
 
 from __future__ import annotations
@@ -104,6 +105,62 @@ def highway_env_rate(steps: int) -> float:
 
     env = gym.make("intersection-v0")
     return single_env_rate(env.unwrapped, steps, env.action_space.n)
+
+
+#: The drop-in's observation and action types, each measured against highway-env itself.
+DROP_IN_CONFIGS: dict[str, dict[str, Any] | None] = {
+    "Kinematics": None,
+    "OccupancyGrid": {"observation": {"type": "OccupancyGrid"}},
+    "TimeToCollision": {"observation": {"type": "TimeToCollision"}},
+    "LidarObservation": {"observation": {"type": "LidarObservation"}},
+    "ContinuousAction": {"action": {"type": "ContinuousAction"}},
+}
+
+
+def dropin_rate(env: Any, steps: int) -> float:
+    """Steps per second of an intersection-v0 env (ours or highway-env's) under a fixed cycle
+    of actions of its action space, reset with seeds 0, 1, ... as episodes end."""
+    space = env.action_space
+    if isinstance(space, gym.spaces.Box):
+        cycle = [np.full(space.shape, v, dtype=space.dtype) for v in (0.5, -0.2, 0.0, 0.3)]
+    else:
+        cycle = list(range(space.n))
+    seed = 0
+    env.reset(seed=seed)
+    start = time.perf_counter()
+    for t in range(steps):
+        _, _, terminated, truncated, _ = env.step(cycle[t % len(cycle)])
+        if terminated or truncated:
+            seed += 1
+            env.reset(seed=seed)
+    return steps / (time.perf_counter() - start)
+
+
+def dropin_rows(stock_steps: int, highway_steps: int, problem: str | None) -> list[dict]:
+    """``cppo/intersection-v0`` against highway-env's ``intersection-v0``, per type."""
+    rows = []
+    for name, config in DROP_IN_CONFIGS.items():
+        ours = gym.make("cppo/intersection-v0", config=config).unwrapped
+        rate = best_of(dropin_rate, ours, stock_steps)
+        he = None
+        if problem is None:
+            import highway_env  # noqa: F401
+
+            theirs = gym.make("intersection-v0", config=config).unwrapped
+            he = dropin_rate(theirs, highway_steps)
+        rows.append(
+            _row(
+                scenario=f"intersection-v0 {name}",
+                vehicles=None,
+                threads=1,
+                via="cppo/intersection-v0",
+                agent_steps_per_s=round(rate),
+                highway_env_steps_per_s=None if he is None else round(he, 1),
+                speedup_over_highway_env=None if he is None else round(rate / he, 1),
+                note=problem,
+            )
+        )
+    return rows
 
 
 def run(decisions: int, stock_steps: int, highway_steps: int) -> list[dict[str, Any]]:
@@ -211,6 +268,7 @@ def run(decisions: int, stock_steps: int, highway_steps: int) -> list[dict[str, 
             note=problem,
         )
     )
+    rows.extend(dropin_rows(stock_steps, highway_steps, problem))
     return rows
 
 

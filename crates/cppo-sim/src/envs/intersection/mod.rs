@@ -59,6 +59,7 @@
 //! After the first episodes `step` does not allocate: removed vehicles' route buffers are
 //! reused by later spawns and routes are looked up in a cache.
 
+pub mod batch;
 mod config;
 mod observer;
 mod reward;
