@@ -535,7 +535,16 @@ impl IntersectionConfig {
 
     /// numpy's shape of the observation of this config.
     pub fn observation_shape(&self) -> Vec<usize> {
-        super::observer::Observer::new(self, 0).shape()
+        let o = &self.observation;
+        match o.kind {
+            ObservationKind::Kinematics => vec![o.vehicles_count, o.features.len()],
+            ObservationKind::TimeToCollision => o
+                .to_time_to_collision()
+                .shape(self.policy_frequency_hz)
+                .to_vec(),
+            ObservationKind::LidarObservation => o.to_lidar().shape().to_vec(),
+            ObservationKind::OccupancyGrid => o.to_occupancy_grid().shape().to_vec(),
+        }
     }
 
     /// Length of the flat observation buffer of this config.

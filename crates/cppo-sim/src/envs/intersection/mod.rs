@@ -238,7 +238,7 @@ impl IntersectionEnv {
     /// numpy's shape of the observation of the current episode: (rows, features) = (15, 7)
     /// by default.
     pub fn obs_shape(&self) -> Vec<usize> {
-        self.observer.shape()
+        self.observer.shape().to_vec()
     }
 
     /// Length of the observation buffer: rows × features. 105 by default.

@@ -12,9 +12,18 @@ use crate::observation::time_to_collision::{
 use crate::observation::{observe, KinematicsConfig, ObservationKind, ObservationScratch};
 use crate::world::World;
 
+/// The configured observation type with its buffers and numpy's shape (computed once: the
+/// step must not allocate).
+#[derive(Debug, Clone)]
+pub(super) struct Observer {
+    kind: ObserverKind,
+    shape: Vec<usize>,
+    len: usize,
+}
+
 /// One observation type with its buffers.
 #[derive(Debug, Clone)]
-pub(super) enum Observer {
+enum ObserverKind {
     Kinematics {
         cfg: KinematicsConfig,
         scratch: ObservationScratch,
@@ -36,25 +45,52 @@ pub(super) enum Observer {
 impl Observer {
     /// The observer of `cfg`'s observation type, with buffers for `vehicles` vehicles.
     pub(super) fn new(cfg: &IntersectionConfig, vehicles: usize) -> Observer {
+        let kind = ObserverKind::new(cfg, vehicles);
+        let shape = kind.shape();
+        Observer {
+            len: shape.iter().product(),
+            shape,
+            kind,
+        }
+    }
+
+    /// numpy's shape of the observation.
+    pub(super) fn shape(&self) -> &[usize] {
+        &self.shape
+    }
+
+    /// Length of the flat (C-order) observation buffer.
+    pub(super) fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Write the observation of `world.vehicles[observer]` into `out` (of [`Self::len`]).
+    pub(super) fn observe(&mut self, world: &World, observer: usize, out: &mut [f32]) {
+        self.kind.observe(world, observer, out);
+    }
+}
+
+impl ObserverKind {
+    fn new(cfg: &IntersectionConfig, vehicles: usize) -> ObserverKind {
         let o = &cfg.observation;
         match o.kind {
-            ObservationKind::Kinematics => Observer::Kinematics {
+            ObservationKind::Kinematics => ObserverKind::Kinematics {
                 cfg: o.to_kinematics(),
                 scratch: ObservationScratch::with_capacity(vehicles),
             },
             ObservationKind::TimeToCollision => {
                 let ttc = o.to_time_to_collision();
                 let cells = ttc.len(cfg.policy_frequency_hz);
-                Observer::TimeToCollision {
+                ObserverKind::TimeToCollision {
                     scratch: TimeToCollisionScratch::with_capacity(vehicles, cells),
                     cfg: ttc,
                     policy_frequency_hz: cfg.policy_frequency_hz,
                 }
             }
-            ObservationKind::LidarObservation => Observer::Lidar { cfg: o.to_lidar() },
+            ObservationKind::LidarObservation => ObserverKind::Lidar { cfg: o.to_lidar() },
             ObservationKind::OccupancyGrid => {
                 let grid = o.to_occupancy_grid();
-                Observer::OccupancyGrid {
+                ObserverKind::OccupancyGrid {
                     scratch: OccupancyGridScratch::with_capacity(grid.len()),
                     cfg: grid,
                 }
@@ -62,30 +98,23 @@ impl Observer {
         }
     }
 
-    /// numpy's shape of the observation.
-    pub(super) fn shape(&self) -> Vec<usize> {
+    fn shape(&self) -> Vec<usize> {
         match self {
-            Observer::Kinematics { cfg, .. } => vec![cfg.vehicles_count, cfg.features.len()],
-            Observer::TimeToCollision {
+            ObserverKind::Kinematics { cfg, .. } => vec![cfg.vehicles_count, cfg.features.len()],
+            ObserverKind::TimeToCollision {
                 cfg,
                 policy_frequency_hz,
                 ..
             } => cfg.shape(*policy_frequency_hz).to_vec(),
-            Observer::Lidar { cfg } => cfg.shape().to_vec(),
-            Observer::OccupancyGrid { cfg, .. } => cfg.shape().to_vec(),
+            ObserverKind::Lidar { cfg } => cfg.shape().to_vec(),
+            ObserverKind::OccupancyGrid { cfg, .. } => cfg.shape().to_vec(),
         }
     }
 
-    /// Length of the flat (C-order) observation buffer.
-    pub(super) fn len(&self) -> usize {
-        self.shape().iter().product()
-    }
-
-    /// Write the observation of `world.vehicles[observer]` into `out` (of [`Self::len`]).
-    pub(super) fn observe(&mut self, world: &World, observer: usize, out: &mut [f32]) {
+    fn observe(&mut self, world: &World, observer: usize, out: &mut [f32]) {
         let (network, vehicles) = (&world.network, &world.vehicles);
         match self {
-            Observer::Kinematics { cfg, scratch } => {
+            ObserverKind::Kinematics { cfg, scratch } => {
                 observe(
                     cfg,
                     network,
@@ -96,7 +125,7 @@ impl Observer {
                     out,
                 );
             }
-            Observer::TimeToCollision {
+            ObserverKind::TimeToCollision {
                 cfg,
                 policy_frequency_hz,
                 scratch,
@@ -109,8 +138,8 @@ impl Observer {
                 scratch,
                 out,
             ),
-            Observer::Lidar { cfg } => observe_lidar(cfg, vehicles, observer, out),
-            Observer::OccupancyGrid { cfg, scratch } => {
+            ObserverKind::Lidar { cfg } => observe_lidar(cfg, vehicles, observer, out),
+            ObserverKind::OccupancyGrid { cfg, scratch } => {
                 observe_occupancy_grid(cfg, network, vehicles, observer, scratch, out)
             }
         }
