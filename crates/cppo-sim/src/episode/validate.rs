@@ -81,7 +81,8 @@ impl EpisodeFile {
         }
         if let Some(features) = &o.features {
             for (k, f) in features.iter().enumerate() {
-                if Feature::from_name(f).is_none() {
+                // on_road is a layer of the OccupancyGrid, not a Kinematics feature.
+                if Feature::from_name(f).is_none_or(|f| f == Feature::OnRoad) {
                     return bad(
                         &format!("config.observation.features[{k}]"),
                         "a Kinematics feature name",
@@ -166,5 +167,22 @@ impl EpisodeFile {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::episode::load_episode;
+    use std::path::Path;
+
+    #[test]
+    fn regression_on_road_was_accepted_as_a_kinematics_feature() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/golden/episodes/intersection_seed1000_arrived.json");
+        let mut file = load_episode(&path).unwrap();
+        file.validate(&path).unwrap();
+        file.config.observation.features = Some(vec!["presence".into(), "on_road".into()]);
+        let err = file.validate(&path).unwrap_err().to_string();
+        assert!(err.contains("config.observation.features[1]"), "{err}");
     }
 }
