@@ -3,10 +3,12 @@
     python tools/readme_figures.py            # measure, then rewrite README.md's figure blocks
     python tools/readme_figures.py --dry-run  # measure and print the blocks only
     python tools/readme_figures.py --reproduction DIR  # reuse `cppo reproduce --out DIR`
+    python tools/readme_figures.py --skip-results      # only the speed and drop-in blocks
 
 It measures:
-* speed: `python -m cppo.bench` (our steps per second from Python beside highway-env 1.12.1's
-  own, same scenario; needs `pip install ./crates/cppo-py highway-env==1.12.1`);
+* speed and drop-in: `python -m cppo.bench` (our steps per second from Python beside highway-env
+  1.12.1's own, same scenario, and per observation / action type of `cppo/intersection-v0`;
+  needs `pip install ./crates/cppo-py highway-env==1.12.1`);
 * results: `cppo reproduce --out DIR` (the default reproduction: one seed per method, a few
   minutes on 2 cores), whose report.md holds Tables II and III beside the paper's; the README
   shows Table III and the training times.
@@ -103,6 +105,24 @@ def speed_block(rows: list[dict], when: str) -> str:
     return "\n".join(lines)
 
 
+def dropin_block(rows: list[dict], when: str) -> str:
+    """`cppo/intersection-v0` per observation and action type beside highway-env itself."""
+    lines = [
+        "| type (`cppo/intersection-v0`, from Python) | ours, steps/s | highway-env 1.12.1 | × |",
+        "|---|---:|---:|---:|",
+    ]
+    for r in rows:
+        if not r["scenario"].startswith("intersection-v0 "):
+            continue
+        kind = r["scenario"].split(" ", 1)[1]
+        he = r.get("highway_env_steps_per_s")
+        theirs = "not measured" if he is None else _k(he)
+        factor = "–" if he is None else f"{r['speedup_over_highway_env']:,.0f}"
+        lines.append(f"| `{kind}` | {_k(r['agent_steps_per_s'])} | {theirs} | {factor} |")
+    lines += ["", f"`python -m cppo.bench`, {when}."]
+    return "\n".join(lines)
+
+
 def reproduce(out: Path) -> Path:
     subprocess.run([cppo_bin(), "reproduce", "--out", str(out)], check=True)
     return out
@@ -165,13 +185,22 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dry-run", action="store_true", help="print the blocks, write nothing")
     parser.add_argument("--reproduction", type=Path, help="a finished `cppo reproduce --out` dir")
-    parser.add_argument("--skip-speed", action="store_true", help="leave the speed block as is")
+    parser.add_argument(
+        "--skip-speed", action="store_true", help="leave the speed and drop-in blocks as they are"
+    )
+    parser.add_argument(
+        "--skip-results", action="store_true", help="leave the results block as it is"
+    )
     args = parser.parse_args(argv)
     when = stamp()
     blocks = {}
     if not args.skip_speed:
-        blocks["speed"] = speed_block(measure_speed(), when)
-    if args.reproduction is not None:
+        rows = measure_speed()
+        blocks["speed"] = speed_block(rows, when)
+        blocks["dropin"] = dropin_block(rows, when)
+    if args.skip_results:
+        pass
+    elif args.reproduction is not None:
         blocks["results"] = results_block(args.reproduction, when)
     else:
         with tempfile.TemporaryDirectory() as tmp:

@@ -30,7 +30,8 @@ def blocks(text: str, lang: str) -> list[str]:
 
 
 def test_the_readme_is_a_front_page():
-    assert len(README.splitlines()) <= 150
+    # A front page: the two commands, the figures, the switch from highway-env, the CLI table.
+    assert len(README.splitlines()) <= 165
     assert "./target/release/cppo reproduce\n" in README
     assert "bash .ci/test\n" in README
 
@@ -59,7 +60,7 @@ def test_python_blocks_run(tmp_path, title):
 
 def test_every_figure_block_is_stamped():
     found = list(readme_figures.BLOCK.finditer(README))
-    assert {m.group("name") for m in found} == {"speed", "results"}
+    assert {m.group("name") for m in found} == {"speed", "results", "dropin"}
     for m in found:
         assert re.search(r"commit `[0-9a-f]{7,}`", m.group("body")), m.group("name")
         assert re.search(r"\d{4}-\d{2}-\d{2} \d{2}:\d{2} UTC", m.group("body")), m.group("name")
@@ -73,6 +74,28 @@ def test_replace_blocks_rewrites_only_the_named_blocks():
     assert "keep" in new and "old" not in new
     with pytest.raises(SystemExit, match="no block"):
         readme_figures.replace_blocks(text, {"z": "new"})
+
+
+def test_dropin_block_lists_each_type_beside_highway_env():
+    rows = [
+        {"scenario": "intersection-v0", "via": "python", "agent_steps_per_s": 1},
+        {
+            "scenario": "intersection-v0 OccupancyGrid",
+            "agent_steps_per_s": 9000,
+            "highway_env_steps_per_s": 9.0,
+            "speedup_over_highway_env": 1000.0,
+        },
+        {
+            "scenario": "intersection-v0 LidarObservation",
+            "agent_steps_per_s": 12000,
+            "highway_env_steps_per_s": None,
+            "speedup_over_highway_env": None,
+        },
+    ]
+    block = readme_figures.dropin_block(rows, "commit `abc1234`, 2026-12-22 10:00 UTC")
+    assert "| `OccupancyGrid` | 9.0 k | 9.0 | 1,000 |" in block
+    assert "| `LidarObservation` | 12.0 k | not measured | – |" in block
+    assert "commit `abc1234`" in block
 
 
 def test_training_times_read_table_ii():
