@@ -103,11 +103,11 @@ fn every_observation_and_action_type_steps_without_allocating() {
         let name = format!("{:?} / {:?}", cfg.observation.kind, cfg.action.kind);
         let mut env = IntersectionEnv::new(cfg).unwrap();
         let mut obs = vec![0.0f32; env.obs_dim()];
-        let mut play = |env: &mut IntersectionEnv, obs: &mut [f32], k: usize, count: bool| {
+        let play = |env: &mut IntersectionEnv, obs: &mut [f32], k: usize, count: bool| {
             COUNTING.store(count, Ordering::SeqCst);
             let result = if continuous {
                 let a = [0.5 - 0.1 * (k % 7) as f64, 0.2 * (k % 3) as f64 - 0.2];
-                env.step_continuous(&a, k % 2 == 0, obs)
+                env.step_continuous(&a, k.is_multiple_of(2), obs)
             } else {
                 env.step((k % 3) as u32, obs)
             };
