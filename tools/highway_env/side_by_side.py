@@ -22,6 +22,7 @@ from tolerances import (
     OBS_TOL_NORMALIZED,
     OBS_TOL_RAW_ABS,
     OBS_TOL_RAW_REL,
+    POSITION_TOL_M,
     REWARD_TOL,
     SENSITIVITY_PERTURBATION,
 )
@@ -34,7 +35,8 @@ class EpisodeComparison:
     steps: int = 0
     differences: list[str] = field(default_factory=list)
     # highway-env against itself with every initial position scaled by 1 + 1e-12, up to the
-    # step that differed: its largest observation difference (measured only on a difference).
+    # step that differed: the largest distance between the same vehicle's positions in the two
+    # runs (m; infinite when their vehicles differ), measured only on a difference.
     sensitivity: float | None = None
 
     @property
@@ -43,9 +45,11 @@ class EpisodeComparison:
 
     @property
     def chaotic(self) -> bool:
-        """highway-env itself moves past the tolerance under a 1e-12 perturbation by then (a
-        vehicle near a stop, as the golden README describes): not a logic difference."""
-        return self.sensitivity is not None and self.sensitivity > OBS_TOL_NORMALIZED
+        """highway-env's own vehicles move past the position tolerance under a 1e-12
+        perturbation by then (a vehicle near a stop, as the golden README describes): not a
+        logic difference. The state is compared, not the observation, since an observation
+        type may not see the vehicle that diverges until our rounding has grown larger."""
+        return self.sensitivity is not None and self.sensitivity > POSITION_TOL_M
 
 
 def _obs_close(ours: np.ndarray, theirs: np.ndarray, normalized: bool) -> bool:
@@ -91,7 +95,6 @@ def compare_episode(config: dict | None, seed: int, action_seed: int) -> Episode
     actions = np.random.default_rng(action_seed)
     done = False
     played: list = []
-    trace = [np.asarray(obs_t, float)]
     while not done and not result.differences:
         action = random_action(theirs.action_space, actions)
         played.append(action)
@@ -111,11 +114,10 @@ def compare_episode(config: dict | None, seed: int, action_seed: int) -> Episode
         if not np.array_equal(np.asarray(info_o["action"]), np.asarray(info_t["action"])):
             result.differences.append(f"{where}: info.action {info_o['action']}")
         _compare_info(info_o, info_t, where, result.differences)
-        trace.append(np.asarray(obs_t, float))
         done = bool(term_t or trunc_t)
     theirs.close()
     if result.differences and result.steps > 0:
-        result.sensitivity = highway_env_sensitivity(config, seed, played, trace)
+        result.sensitivity = highway_env_sensitivity(config, seed, played)
     return result
 
 
@@ -127,18 +129,28 @@ def random_action(space: gym.Space, rng: np.random.Generator):
     return rng.uniform(space.low, space.high).astype(space.dtype)
 
 
-def highway_env_sensitivity(config, seed: int, actions: list, trace: list) -> float:
-    """The largest observation difference between highway-env's episode (`trace`) and the
-    same episode with every initial position scaled by 1 + 1e-12."""
-    env = gym.make("intersection-v0", config=config).unwrapped
-    env.reset(seed=seed)
-    for v in env.road.vehicles:
+def highway_env_sensitivity(config, seed: int, actions: list) -> float:
+    """The largest distance (m) between the same vehicle in highway-env's episode and in the
+    same episode with every initial position scaled by 1 + 1e-12, over `actions`; infinite
+    when the two runs' vehicle lists differ."""
+    base = gym.make("intersection-v0", config=config).unwrapped
+    perturbed = gym.make("intersection-v0", config=config).unwrapped
+    base.reset(seed=seed)
+    perturbed.reset(seed=seed)
+    for v in perturbed.road.vehicles:
         v.position = v.position * (1.0 + SENSITIVITY_PERTURBATION)
     worst = 0.0
-    for action, want in zip(actions, trace[1:]):
-        obs, *_ = env.step(action)
-        worst = max(worst, float(np.max(np.abs(np.asarray(obs, float) - want))))
-    env.close()
+    for action in actions:
+        base.step(action)
+        perturbed.step(action)
+        a, b = base.road.vehicles, perturbed.road.vehicles
+        if len(a) != len(b):
+            worst = float("inf")
+            break
+        for u, v in zip(a, b):
+            worst = max(worst, float(np.linalg.norm(u.position - v.position)))
+    base.close()
+    perturbed.close()
     return worst
 
 

@@ -119,8 +119,13 @@ def test_resolved_config_applies_overrides():
 
 
 INTERRUPTED_TRAINING = """
+import signal
 import sys
 import cppo
+
+# A shell's background job inherits SIGINT ignored (POSIX), and so would this child: restore
+# Python's own handler, which a user's terminal gives it.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 
 def progress(p):
     print("update", p["updates"], flush=True)
