@@ -6,9 +6,10 @@ through ``gymnasium.make``'s wrappers) against the same loop in Rust, at N_sv 0,
 ``VectorEnv`` with 16 environments on 1 and 2 threads against the Rust batch; highway-env's
 intersection-v0 scenario from Python against highway-env itself when it is installed, and
 ``cppo/intersection-v0`` per observation and action type beside highway-env with the same
-config (a fixed cycle of actions of the type's space). Every loop plays the action cycle
-``t mod n_actions`` and resets with consecutive seeds, as ``cppo bench`` does. Each figure of
-ours is the best of five runs; machines are shared and noisy: compare ratios within one run.
+config (a fixed cycle of actions of the type's space), and its ``gym.make_vec`` of 16 on 1 and
+2 threads. Every loop plays the action cycle ``t mod n_actions`` and resets with consecutive
+seeds, as ``cppo bench`` does. Each figure of ours is the best of five runs; machines are shared
+and noisy: compare ratios within one run.
 """
 
 from __future__ import annotations
@@ -163,6 +164,17 @@ def dropin_rows(stock_steps: int, highway_steps: int, problem: str | None) -> li
     return rows
 
 
+def dropin_vector_rate(num_envs: int, steps: int, threads: int) -> float:
+    """Agent steps per second of ``gym.make_vec("cppo/intersection-v0", num_envs)``."""
+    envs = gym.make_vec("cppo/intersection-v0", num_envs=num_envs, num_threads=threads)
+    envs.reset(seed=0)
+    rounds = max(1, steps // num_envs)
+    start = time.perf_counter()
+    for t in range(rounds):
+        envs.step(np.full(num_envs, t % 3, dtype=np.int64))
+    return rounds * num_envs / (time.perf_counter() - start)
+
+
 def run(decisions: int, stock_steps: int, highway_steps: int) -> list[dict[str, Any]]:
     rows: list[dict[str, Any]] = []
     for n_sv in (0, 4, 8):
@@ -269,6 +281,18 @@ def run(decisions: int, stock_steps: int, highway_steps: int) -> list[dict[str, 
         )
     )
     rows.extend(dropin_rows(stock_steps, highway_steps, problem))
+    for threads in (1, 2):
+        rate = best_of(dropin_vector_rate, 16, stock_steps, threads)
+        rows.append(
+            _row(
+                scenario="intersection-v0-batched-16",
+                vehicles=None,
+                threads=threads,
+                via="gymnasium.make_vec",
+                agent_steps_per_s=round(rate),
+                speedup_over_highway_env=None if he is None else round(rate / he, 1),
+            )
+        )
     return rows
 
 
