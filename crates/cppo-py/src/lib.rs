@@ -23,6 +23,7 @@ mod task_env;
 mod threads;
 mod train;
 mod vector_env;
+mod views;
 
 /// The seed of episode `episode` of a single environment first reset with `seed` (episode 0
 /// is `seed` itself); `VectorEnv` sub-environment i reset with seed `s + i` plays these.

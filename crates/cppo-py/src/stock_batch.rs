@@ -8,9 +8,9 @@
 use crate::errors::guard;
 use crate::stock_env::{stock_config, stock_error};
 use crate::threads::pool_of;
+use crate::views::{view1, view2};
 use cppo_sim::envs::intersection::batch::{BatchActions, IntersectionBatch};
 use cppo_sim::envs::intersection::IntersectionStepInfo;
-use numpy::ndarray::{ArrayView1, ArrayView2};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -23,27 +23,6 @@ pub struct StockBatch {
     inner: IntersectionBatch,
     pool: Option<Arc<rayon::ThreadPool>>,
     actions: Vec<u32>,
-}
-
-fn view2<'py, T: numpy::Element>(
-    owner: &Bound<'py, StockBatch>,
-    data: &[T],
-    rows: usize,
-    cols: usize,
-) -> Bound<'py, PyArray2<T>> {
-    let view = ArrayView2::from_shape((rows, cols), data).expect("buffer sizes match");
-    // SAFETY: the buffers are allocated once in `new` and never resized, so the memory stays
-    // where it is for as long as `owner`, stored as the array's base object, is alive.
-    unsafe { PyArray2::borrow_from_array(&view, owner.clone().into_any()) }
-}
-
-fn view1<'py, T: numpy::Element>(
-    owner: &Bound<'py, StockBatch>,
-    data: &[T],
-) -> Bound<'py, PyArray1<T>> {
-    let view = ArrayView1::from(data);
-    // SAFETY: as for `view2`.
-    unsafe { PyArray1::borrow_from_array(&view, owner.clone().into_any()) }
 }
 
 /// The info fields of several envs as a dict of NumPy arrays (one entry per env).

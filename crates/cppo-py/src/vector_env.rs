@@ -9,9 +9,9 @@
 use crate::config::task_config;
 use crate::errors::{config_error, env_error, guard};
 use crate::threads::pool_of;
+use crate::views::{view1, view2};
 use cppo_env::batched::BatchedEnv as RustBatchedEnv;
 use cppo_env::reward::RewardTerms;
-use numpy::ndarray::{ArrayView1, ArrayView2};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -39,30 +39,6 @@ pub struct BatchedEnv {
     reward_terms: Vec<f64>,
     episode_return: Vec<f64>,
     episode_length: Vec<u32>,
-}
-
-/// A NumPy array viewing `data` (shape `[rows, cols]`), kept alive by `owner`.
-///
-/// Safety of the view: the buffers are allocated once in `new` and never resized, so the
-/// memory stays where it is for as long as `owner` (which holds it) is alive.
-fn view2<'py, T: numpy::Element>(
-    owner: &Bound<'py, BatchedEnv>,
-    data: &[T],
-    rows: usize,
-    cols: usize,
-) -> Bound<'py, PyArray2<T>> {
-    let view = ArrayView2::from_shape((rows, cols), data).expect("buffer sizes match");
-    // SAFETY: see above; `owner` is stored as the array's base object.
-    unsafe { PyArray2::borrow_from_array(&view, owner.clone().into_any()) }
-}
-
-fn view1<'py, T: numpy::Element>(
-    owner: &Bound<'py, BatchedEnv>,
-    data: &[T],
-) -> Bound<'py, PyArray1<T>> {
-    let view = ArrayView1::from(data);
-    // SAFETY: as for `view2`.
-    unsafe { PyArray1::borrow_from_array(&view, owner.clone().into_any()) }
 }
 
 impl BatchedEnv {

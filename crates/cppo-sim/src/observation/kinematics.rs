@@ -462,20 +462,8 @@ pub fn observed_indices(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vehicle::{IdmParams, Vehicle};
+    use crate::observation::test_scene::car;
     use proptest::prelude::*;
-
-    fn car(net: &RoadNetwork, id: u32, x: f64, y: f64, heading: f64, speed: f64) -> Vehicle {
-        Vehicle::idm(
-            id,
-            net,
-            Vec2::new(x, y),
-            heading,
-            speed,
-            None,
-            IdmParams::INTERSECTION,
-        )
-    }
 
     proptest! {
         #[test]

@@ -291,34 +291,9 @@ pub fn observe_lidar(cfg: &LidarConfig, vehicles: &[Vehicle], observer: usize, o
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::observation::test_scene::{car, ego};
     use crate::road::network::RoadNetwork;
-    use crate::vehicle::{IdmParams, VehicleParams};
     use proptest::prelude::*;
-
-    fn car(net: &RoadNetwork, id: u32, x: f64, y: f64, heading: f64, speed: f64) -> Vehicle {
-        Vehicle::idm(
-            id,
-            net,
-            Vec2::new(x, y),
-            heading,
-            speed,
-            None,
-            IdmParams::INTERSECTION,
-        )
-    }
-
-    fn ego(net: &RoadNetwork, x: f64, y: f64, heading: f64, speed: f64) -> Vehicle {
-        Vehicle::ego(
-            99,
-            net,
-            Vec2::new(x, y),
-            heading,
-            speed,
-            None,
-            &[0.0, 4.5, 9.0],
-            VehicleParams::HIGHWAY_ENV,
-        )
-    }
 
     #[test]
     fn rect_corners_in_highway_env_order() {

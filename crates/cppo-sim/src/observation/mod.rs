@@ -13,6 +13,8 @@
 pub mod kinematics;
 pub mod lidar;
 pub mod occupancy_grid;
+#[cfg(test)]
+mod test_scene;
 pub mod time_to_collision;
 
 pub use kinematics::*;

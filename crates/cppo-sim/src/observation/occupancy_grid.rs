@@ -429,33 +429,8 @@ pub fn observe_occupancy_grid(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vehicle::{IdmParams, VehicleParams};
+    use crate::observation::test_scene::{car, ego};
     use proptest::prelude::*;
-
-    fn car(net: &RoadNetwork, id: u32, x: f64, y: f64, heading: f64, speed: f64) -> Vehicle {
-        Vehicle::idm(
-            id,
-            net,
-            Vec2::new(x, y),
-            heading,
-            speed,
-            None,
-            IdmParams::INTERSECTION,
-        )
-    }
-
-    fn ego(net: &RoadNetwork, x: f64, y: f64, heading: f64, speed: f64) -> Vehicle {
-        Vehicle::ego(
-            99,
-            net,
-            Vec2::new(x, y),
-            heading,
-            speed,
-            None,
-            &[0.0, 4.5, 9.0],
-            VehicleParams::HIGHWAY_ENV,
-        )
-    }
 
     fn observe(cfg: &OccupancyGridConfig, net: &RoadNetwork, vs: &[Vehicle], k: usize) -> Vec<f32> {
         let mut out = vec![f32::NAN; cfg.len()];

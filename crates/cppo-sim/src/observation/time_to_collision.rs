@@ -310,20 +310,9 @@ pub fn observe_time_to_collision(
 mod tests {
     use super::*;
     use crate::math::Vec2;
-    use crate::vehicle::{IdmParams, VehicleParams};
+    use crate::observation::test_scene::car;
+    use crate::vehicle::VehicleParams;
     use proptest::prelude::*;
-
-    fn car(net: &RoadNetwork, id: u32, x: f64, y: f64, heading: f64, speed: f64) -> Vehicle {
-        Vehicle::idm(
-            id,
-            net,
-            Vec2::new(x, y),
-            heading,
-            speed,
-            None,
-            IdmParams::INTERSECTION,
-        )
-    }
 
     /// intersection-v0's ego on the south approach, heading north, route to o1.
     fn ego(net: &RoadNetwork, y: f64, speed: f64) -> Vehicle {
