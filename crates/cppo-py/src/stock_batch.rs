@@ -7,7 +7,7 @@
 
 use crate::errors::guard;
 use crate::stock_env::{stock_config, stock_error};
-use crate::threads::pool_of;
+use crate::threads::{check_batch_size, pool_of};
 use crate::views::{view1, view2};
 use cppo_sim::envs::intersection::batch::{BatchActions, IntersectionBatch};
 use cppo_sim::envs::intersection::IntersectionStepInfo;
@@ -86,16 +86,7 @@ impl StockBatch {
         num_threads: Option<usize>,
     ) -> PyResult<StockBatch> {
         guard(|| {
-            if num_envs == 0 {
-                return Err(PyValueError::new_err(
-                    "num_envs: expected at least 1, got 0",
-                ));
-            }
-            if num_threads == Some(0) {
-                return Err(PyValueError::new_err(
-                    "num_threads: expected at least 1, got 0",
-                ));
-            }
+            check_batch_size(num_envs, num_threads)?;
             let cfg = stock_config(config)?;
             let inner = IntersectionBatch::new(cfg, num_envs)
                 .map_err(|e| PyValueError::new_err(format!("config: invalid config field `{e}")))?;

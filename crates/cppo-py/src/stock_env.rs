@@ -64,6 +64,29 @@ pub(crate) fn stock_error(e: IntersectionEnvError) -> PyErr {
     }
 }
 
+/// `(obs, reward, terminated, truncated, info)` of one step.
+type StepResult<'py> = (
+    Bound<'py, PyArray1<f32>>,
+    f64,
+    bool,
+    bool,
+    Bound<'py, PyDict>,
+);
+
+fn step_result<'py>(
+    py: Python<'py>,
+    obs: &[f32],
+    info: &IntersectionStepInfo,
+) -> PyResult<StepResult<'py>> {
+    Ok((
+        PyArray1::from_slice(py, obs),
+        info.reward,
+        info.terminated,
+        info.truncated,
+        info_dict(py, info)?,
+    ))
+}
+
 fn info_dict<'py>(py: Python<'py>, info: &IntersectionStepInfo) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item(intern!(py, "speed"), info.speed_mps)?;
@@ -252,58 +275,28 @@ impl StockEnv {
     }
 
     /// One decision: `(obs, reward, terminated, truncated, info)`.
-    #[allow(clippy::type_complexity)]
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        action: i64,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f32>>,
-        f64,
-        bool,
-        bool,
-        Bound<'py, PyDict>,
-    )> {
+    fn step<'py>(&mut self, py: Python<'py>, action: i64) -> PyResult<StepResult<'py>> {
         guard(|| {
             let a = crate::task_env::action_in(action, self.env.num_actions())?;
             let info = self.env.step(a, &mut self.obs).map_err(stock_error)?;
-            Ok((
-                PyArray1::from_slice(py, &self.obs),
-                info.reward,
-                info.terminated,
-                info.truncated,
-                info_dict(py, &info)?,
-            ))
+            step_result(py, &self.obs, &info)
         })
     }
 
     /// One `ContinuousAction` decision: `action` holds one value per axis; `float32` says
     /// they were numpy float32 (highway-env then maps them in float32).
-    #[allow(clippy::type_complexity)]
     fn step_continuous<'py>(
         &mut self,
         py: Python<'py>,
         action: Vec<f64>,
         float32: bool,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f32>>,
-        f64,
-        bool,
-        bool,
-        Bound<'py, PyDict>,
-    )> {
+    ) -> PyResult<StepResult<'py>> {
         guard(|| {
             let info = self
                 .env
                 .step_continuous(&action, float32, &mut self.obs)
                 .map_err(stock_error)?;
-            Ok((
-                PyArray1::from_slice(py, &self.obs),
-                info.reward,
-                info.terminated,
-                info.truncated,
-                info_dict(py, &info)?,
-            ))
+            step_result(py, &self.obs, &info)
         })
     }
 

@@ -65,3 +65,19 @@ pub fn run_with_threads<T: Send>(
         }
     }
 }
+
+/// The checks of a batch binding's constructor: at least one env, and a thread count of at
+/// least 1 when one is given.
+pub fn check_batch_size(num_envs: usize, num_threads: Option<usize>) -> PyResult<()> {
+    if num_envs == 0 {
+        return Err(PyValueError::new_err(
+            "num_envs: expected at least 1, got 0",
+        ));
+    }
+    if num_threads == Some(0) {
+        return Err(PyValueError::new_err(
+            "num_threads: expected at least 1, got 0",
+        ));
+    }
+    Ok(())
+}

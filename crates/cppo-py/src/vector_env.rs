@@ -8,7 +8,7 @@
 
 use crate::config::task_config;
 use crate::errors::{config_error, env_error, guard};
-use crate::threads::pool_of;
+use crate::threads::{check_batch_size, pool_of};
 use crate::views::{view1, view2};
 use cppo_env::batched::BatchedEnv as RustBatchedEnv;
 use cppo_env::reward::RewardTerms;
@@ -90,16 +90,7 @@ impl BatchedEnv {
         num_threads: Option<usize>,
     ) -> PyResult<BatchedEnv> {
         guard(|| {
-            if num_envs == 0 {
-                return Err(PyValueError::new_err(
-                    "num_envs: expected at least 1, got 0",
-                ));
-            }
-            if num_threads == Some(0) {
-                return Err(PyValueError::new_err(
-                    "num_threads: expected at least 1, got 0",
-                ));
-            }
+            check_batch_size(num_envs, num_threads)?;
             let cfg = task_config(config)?;
             let inner = RustBatchedEnv::new(&cfg, num_envs).map_err(config_error)?;
             let pool = num_threads
