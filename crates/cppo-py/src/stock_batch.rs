@@ -10,8 +10,8 @@ use crate::stock_env::{stock_config, stock_error};
 use crate::threads::{check_batch_size, pool_of};
 use crate::views::{view1, view2};
 use cppo_sim::envs::intersection::batch::{BatchActions, IntersectionBatch};
-use cppo_sim::envs::intersection::IntersectionStepInfo;
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use cppo_sim::envs::intersection::{AgentStepInfo, IntersectionStepInfo};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -25,12 +25,37 @@ pub struct StockBatch {
     actions: Vec<u32>,
 }
 
-/// The info fields of several envs as a dict of NumPy arrays (one entry per env).
+/// The info fields of several envs as a dict of NumPy arrays (one entry per env), with
+/// `agents_reward` and `agents_terminated` of shape [envs, agents].
 fn info_arrays<'py>(
     py: Python<'py>,
     infos: &[&IntersectionStepInfo],
+    agents: &[&[AgentStepInfo]],
+    agent_count: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
+    let rows = agents.len();
+    let rewards: Vec<f64> = agents
+        .iter()
+        .flat_map(|a| a.iter().map(|x| x.reward))
+        .collect();
+    let ended: Vec<bool> = agents
+        .iter()
+        .flat_map(|a| a.iter().map(|x| x.terminated))
+        .collect();
+    if rewards.len() != rows * agent_count {
+        return Err(pyo3::exceptions::PyRuntimeError::new_err(
+            "no episode in some env: call reset first",
+        ));
+    }
+    d.set_item(
+        "agents_reward",
+        PyArray1::from_vec(py, rewards).reshape([rows, agent_count])?,
+    )?;
+    d.set_item(
+        "agents_terminated",
+        PyArray1::from_vec(py, ended).reshape([rows, agent_count])?,
+    )?;
     let column =
         |f: fn(&IntersectionStepInfo) -> f64| -> Vec<f64> { infos.iter().map(|i| f(i)).collect() };
     let flags = |f: fn(&IntersectionStepInfo) -> bool| -> Vec<bool> {
@@ -94,10 +119,11 @@ impl StockBatch {
                 .map(pool_of)
                 .transpose()
                 .map_err(|e| PyValueError::new_err(format!("num_threads: {e}")))?;
+            let agents = inner.agent_count();
             Ok(StockBatch {
                 inner,
                 pool,
-                actions: vec![0; num_envs],
+                actions: vec![0; num_envs * agents],
             })
         })
     }
@@ -129,17 +155,21 @@ impl StockBatch {
         })
     }
 
-    /// Step every env with its action index (`DiscreteMetaAction`, `DiscreteAction`).
+    /// Step every env with its action index (`DiscreteMetaAction`, `DiscreteAction`); with
+    /// several controlled vehicles, one index per agent, env after env.
     fn step(&mut self, py: Python<'_>, actions: PyReadonlyArray1<'_, i64>) -> PyResult<()> {
         guard(|| {
             let a = actions.as_slice()?;
-            let n = self.inner.num_envs();
-            if a.len() != n {
+            let (envs, agents) = (self.inner.num_envs(), self.inner.agent_count());
+            if a.len() != envs && a.len() != envs * agents {
                 return Err(PyValueError::new_err(format!(
-                    "actions: expected {n} actions, one per env, got {}",
+                    "actions: expected {envs} actions (one per env) or {} (one per env and \
+                     agent), got {}",
+                    envs * agents,
                     a.len()
                 )));
             }
+            self.actions.resize(a.len(), 0);
             for (i, (&x, slot)) in a.iter().zip(self.actions.iter_mut()).enumerate() {
                 *slot = u32::try_from(x).map_err(|_| {
                     PyValueError::new_err(format!("actions[{i}]: expected an index >= 0, got {x}"))
@@ -215,10 +245,16 @@ impl StockBatch {
     /// The infos of the last step or reset, one array per field (the reset info of the next
     /// episode where one ended).
     fn infos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let infos: Vec<&IntersectionStepInfo> = (0..self.inner.num_envs())
-            .map(|i| self.inner.info(i))
-            .collect();
-        info_arrays(py, &infos)
+        let n = self.inner.num_envs();
+        let infos: Vec<&IntersectionStepInfo> = (0..n).map(|i| self.inner.info(i)).collect();
+        let agents: Vec<&[AgentStepInfo]> = (0..n).map(|i| self.inner.agent_infos(i)).collect();
+        info_arrays(py, &infos, &agents, self.inner.agent_count())
+    }
+
+    /// Controlled vehicles per env.
+    #[getter]
+    fn agent_count(&self) -> usize {
+        self.inner.agent_count()
     }
 
     /// `(ended, infos)`: which envs' episodes ended in the last step, and those steps'
@@ -228,6 +264,10 @@ impl StockBatch {
         let ended: Vec<bool> = (0..n).map(|i| self.inner.final_info(i).is_some()).collect();
         let infos: Vec<&IntersectionStepInfo> =
             (0..n).filter_map(|i| self.inner.final_info(i)).collect();
-        Ok((ended, info_arrays(py, &infos)?))
+        let agents: Vec<&[AgentStepInfo]> = (0..n)
+            .filter_map(|i| self.inner.final_agent_infos(i))
+            .collect();
+        let arrays = info_arrays(py, &infos, &agents, self.inner.agent_count())?;
+        Ok((ended, arrays))
     }
 }

@@ -6,7 +6,7 @@ use crate::config::dict_to_toml_text;
 use crate::errors::{guard, input_error};
 use crate::frame::FrameDrawer;
 use cppo_sim::envs::intersection::{
-    IntersectionConfig, IntersectionEnv, IntersectionEnvError, IntersectionStepInfo,
+    AgentStepInfo, IntersectionConfig, IntersectionEnv, IntersectionEnvError, IntersectionStepInfo,
 };
 use cppo_sim::numpy_random::{Generator, Pcg64};
 use numpy::{PyArray1, PyArray3};
@@ -76,6 +76,7 @@ type StepResult<'py> = (
 fn step_result<'py>(
     py: Python<'py>,
     obs: &[f32],
+    env: &IntersectionEnv,
     info: &IntersectionStepInfo,
 ) -> PyResult<StepResult<'py>> {
     Ok((
@@ -83,11 +84,46 @@ fn step_result<'py>(
         info.reward,
         info.terminated,
         info.truncated,
-        info_dict(py, info)?,
+        info_dict(py, env, info)?,
     ))
 }
 
-fn info_dict<'py>(py: Python<'py>, info: &IntersectionStepInfo) -> PyResult<Bound<'py, PyDict>> {
+/// The info dict of the env's state: the aggregate `info`, and `agents` with each controlled
+/// vehicle's share (dicts in agent order).
+fn info_dict<'py>(
+    py: Python<'py>,
+    env: &IntersectionEnv,
+    info: &IntersectionStepInfo,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = aggregate_info_dict(py, info)?;
+    let agents = pyo3::types::PyList::empty(py);
+    for k in 0..env.agent_count() {
+        if let Some(a) = env.agent_info(k) {
+            agents.append(agent_info_dict(py, &a)?)?;
+        }
+    }
+    d.set_item(intern!(py, "agents"), agents)?;
+    Ok(d)
+}
+
+pub(crate) fn agent_info_dict<'py>(
+    py: Python<'py>,
+    a: &AgentStepInfo,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item(intern!(py, "reward"), a.reward)?;
+    d.set_item(intern!(py, "terminated"), a.terminated)?;
+    d.set_item(intern!(py, "speed"), a.speed_mps)?;
+    d.set_item(intern!(py, "crashed"), a.crashed)?;
+    d.set_item(intern!(py, "arrived"), a.arrived)?;
+    d.set_item(intern!(py, "on_road"), a.on_road)?;
+    Ok(d)
+}
+
+fn aggregate_info_dict<'py>(
+    py: Python<'py>,
+    info: &IntersectionStepInfo,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item(intern!(py, "speed"), info.speed_mps)?;
     d.set_item(intern!(py, "crashed"), info.crashed)?;
@@ -121,7 +157,7 @@ impl StockEnv {
             let cfg = stock_config(config)?;
             let env = IntersectionEnv::new(cfg)
                 .map_err(|e| PyValueError::new_err(format!("config: invalid config field `{e}")))?;
-            let obs = vec![0.0; env.obs_dim()];
+            let obs = vec![0.0; env.obs_buffer_len()];
             Ok(StockEnv {
                 env,
                 obs,
@@ -204,7 +240,7 @@ impl StockEnv {
         seed: Option<u128>,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         guard(|| {
-            self.obs.resize(self.env.obs_dim(), 0.0);
+            self.obs.resize(self.env.obs_buffer_len(), 0.0);
             match seed {
                 Some(seed) => self.env.reset_entropy(seed, &mut self.obs),
                 None => self.env.reset_continue(&mut self.obs),
@@ -241,7 +277,7 @@ impl StockEnv {
             .env
             .info()
             .ok_or_else(|| PyRuntimeError::new_err("no episode: call reset first"))?;
-        let d = info_dict(py, &info)?;
+        let d = info_dict(py, &self.env, &info)?;
         d.set_item(intern!(py, "reward"), info.reward)?;
         d.set_item(intern!(py, "terminated"), info.terminated)?;
         d.set_item(intern!(py, "truncated"), info.truncated)?;
@@ -279,12 +315,40 @@ impl StockEnv {
         guard(|| {
             let a = crate::task_env::action_in(action, self.env.num_actions())?;
             let info = self.env.step(a, &mut self.obs).map_err(stock_error)?;
-            step_result(py, &self.obs, &info)
+            step_result(py, &self.obs, &self.env, &info)
         })
     }
 
-    /// One `ContinuousAction` decision: `action` holds one value per axis; `float32` says
-    /// they were numpy float32 (highway-env then maps them in float32).
+    /// One decision of several controlled vehicles: one action index per agent, in agent
+    /// order; the observation holds every agent's, one after the other.
+    fn step_agents<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: Vec<i64>,
+    ) -> PyResult<StepResult<'py>> {
+        guard(|| {
+            let n = self.env.num_actions();
+            let actions = actions
+                .into_iter()
+                .map(|a| crate::task_env::action_in(a, n))
+                .collect::<PyResult<Vec<u32>>>()?;
+            let info = self
+                .env
+                .step_agents(&actions, &mut self.obs)
+                .map_err(stock_error)?;
+            step_result(py, &self.obs, &self.env, &info)
+        })
+    }
+
+    /// Number of controlled vehicles (agents).
+    #[getter]
+    fn agent_count(&self) -> usize {
+        self.env.agent_count()
+    }
+
+    /// One `ContinuousAction` decision: `action` holds one value per axis (each agent's in
+    /// turn with several controlled vehicles); `float32` says they were numpy float32
+    /// (highway-env then maps them in float32).
     fn step_continuous<'py>(
         &mut self,
         py: Python<'py>,
@@ -296,7 +360,7 @@ impl StockEnv {
                 .env
                 .step_continuous(&action, float32, &mut self.obs)
                 .map_err(stock_error)?;
-            step_result(py, &self.obs, &info)
+            step_result(py, &self.obs, &self.env, &info)
         })
     }
 

@@ -84,7 +84,8 @@ ACCEPTED = {
 }
 
 NOT_YET = {
-    "controlled_vehicles": {"controlled_vehicles": 2},
+    "TupleObservation": {"observation": {"type": "TupleObservation", "observation_configs": []}},
+    "more controlled vehicles than the core takes": {"controlled_vehicles": 17},
 }
 
 
@@ -156,7 +157,7 @@ def test_reset_options_config_as_highway_env():
 
 @pytest.mark.parametrize("name", sorted(NOT_YET))
 def test_what_we_cannot_honour_yet_is_a_clear_error(name):
-    with pytest.raises(ValueError, match="not yet supported"):
+    with pytest.raises(ValueError, match="not yet supported|controlled_vehicles"):
         gym.make("cppo/intersection-v0", config=NOT_YET[name])
 
 
@@ -173,7 +174,13 @@ def test_what_we_cannot_honour_yet_is_a_clear_error(name):
             "observation.vehicles_count",
         ),
         ({"destination": "o9"}, "destination"),
-        ({"action": {"type": "ContinuousAction", "dynamical": True}}, "action.dynamical"),
+        ({"action": {"type": "ContinuousAction", "dynamical": "yes"}}, "action.dynamical"),
+        ({"action": {"type": "MultiAgentAction"}}, "action"),
+        (
+            {"observation": {"type": "MultiAgentObservation", "observation_config": {"type": "X"}}},
+            "observation.type",
+        ),
+        ({"controlled_vehicles": 0}, "controlled_vehicles"),
         ({"observation": {"type": "OccupancyGrid", "absolute": True}}, "observation.absolute"),
         ({"observation": {"type": "OccupancyGrid", "grid_step": [0, 5]}}, "observation.grid_step"),
         ({"observation": {"type": "LidarObservation", "cells": 0}}, "observation.cells"),

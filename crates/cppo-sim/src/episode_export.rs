@@ -146,6 +146,7 @@ pub fn vehicle_state(v: &Vehicle, network: &RoadNetwork) -> VehicleState {
             VehicleKind::Idm => "IDMVehicle",
             VehicleKind::Mdp => "MDPVehicle",
             VehicleKind::Commanded => "Vehicle",
+            VehicleKind::Bicycle => "BicycleVehicle",
         }
         .into(),
         is_ego: v.is_ego(),
@@ -208,6 +209,8 @@ pub fn vehicle_state(v: &Vehicle, network: &RoadNetwork) -> VehicleState {
         DELTA: idm_value(idm.delta),
         target_speeds: (!is_idm).then(|| v.target_speeds.clone()),
         speed_index: (!is_idm).then_some(v.speed_index),
+        lateral_speed: (v.kind == VehicleKind::Bicycle).then_some(v.lateral_speed_mps),
+        yaw_rate: (v.kind == VehicleKind::Bicycle).then_some(v.yaw_rate_radps),
     }
 }
 

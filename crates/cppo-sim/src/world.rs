@@ -26,7 +26,7 @@ use crate::road::regulation::{
 use crate::vehicle::behavior::{idm_act, NeighbourSearch, Others};
 use crate::vehicle::collision::{handle_collisions_with, CollisionRules};
 use crate::vehicle::controller::{ego_act, MetaAction};
-use crate::vehicle::kinematics;
+use crate::vehicle::{dynamics, kinematics};
 use crate::vehicle::{Vehicle, VehicleKind};
 use serde::{Deserialize, Serialize};
 
@@ -180,7 +180,7 @@ fn act_all(network: &RoadNetwork, vehicles: &mut [Vehicle], params: &SimParams) 
             ),
             VehicleKind::Mdp => ego_act(me, network, None, &params.quirks),
             // `Vehicle.act()` without an action keeps the command it holds.
-            VehicleKind::Commanded => {}
+            VehicleKind::Commanded | VehicleKind::Bicycle => {}
         }
     }
 }
@@ -227,7 +227,11 @@ fn road_step(
             // IDMVehicle.step advances the MOBIL clock before moving.
             v.timer_s += dt;
         }
-        kinematics::step(v, dt, network);
+        if v.kind == VehicleKind::Bicycle {
+            dynamics::step(v, dt, network);
+        } else {
+            kinematics::step(v, dt, network);
+        }
         if v.is_yielding && v.speed < 0.0 && hold_when_yielding {
             // IDM towards a target speed of 0 overshoots below 0 and back every frame; a
             // waiting vehicle then rolls back and forth and its steering, divided by the
@@ -244,18 +248,19 @@ fn road_step(
     regulation_ran
 }
 
-/// One simulation frame (see the module docs). `ego_command` = (index of the ego in
-/// `vehicles`, meta-action) applies the meta-action before the decisions; pass it on the
-/// first frame of a policy step only, as [`policy_step`] does.
+/// One simulation frame (see the module docs). `commands` = (index in `vehicles`,
+/// meta-action) of each controlled vehicle that gets one, applied in that order before the
+/// decisions (highway-env's `MultiAgentAction.act` goes through its agents in order); pass
+/// them on the first frame of a policy step only, as [`policy_step`] does.
 pub fn step_frame(
     network: &RoadNetwork,
     vehicles: &mut [Vehicle],
     clock: &mut SimClock,
     params: &SimParams,
     scratch: &mut Scratch,
-    ego_command: Option<(usize, MetaAction)>,
+    commands: &[(usize, MetaAction)],
 ) -> FrameReport {
-    if let Some((ego, action)) = ego_command {
+    for &(ego, action) in commands {
         if let Some(v) = vehicles.get_mut(ego) {
             ego_act(v, network, Some(action), &params.quirks);
         }
@@ -267,7 +272,7 @@ pub fn step_frame(
 }
 
 /// One policy step: env time += 1/policy frequency, then the frames of one decision; the
-/// meta-action goes to `vehicles[ego]` on the frame where env_steps is a multiple of the
+/// meta-actions go to their vehicles on the frame where env_steps is a multiple of the
 /// frames per step (highway-env's test). `on_frame` sees the state after each frame.
 #[allow(clippy::too_many_arguments)]
 pub fn policy_step(
@@ -276,14 +281,18 @@ pub fn policy_step(
     clock: &mut SimClock,
     params: &SimParams,
     scratch: &mut Scratch,
-    ego_command: Option<(usize, MetaAction)>,
+    commands: &[(usize, MetaAction)],
     mut on_frame: impl FnMut(&[Vehicle], &SimClock, FrameReport),
 ) {
     clock.time_s += 1.0 / f64::from(params.policy_frequency_hz);
     let frames = params.frames_per_policy_step();
     for _ in 0..frames {
-        let command = ego_command.filter(|_| clock.env_steps.is_multiple_of(frames));
-        let report = step_frame(network, vehicles, clock, params, scratch, command);
+        let now: &[(usize, MetaAction)] = if clock.env_steps.is_multiple_of(frames) {
+            commands
+        } else {
+            &[]
+        };
+        let report = step_frame(network, vehicles, clock, params, scratch, now);
         on_frame(vehicles, clock, report);
     }
 }
@@ -395,7 +404,7 @@ impl World {
             &mut self.clock,
             &self.params,
             &mut self.scratch,
-            command,
+            command.as_slice(),
         )
     }
 
@@ -411,13 +420,24 @@ impl World {
         on_frame: impl FnMut(&[Vehicle], &SimClock, FrameReport),
     ) {
         let command = ego_action.and_then(|a| self.ego_index().map(|k| (k, a)));
+        self.policy_step_commands(command.as_slice(), on_frame);
+    }
+
+    /// One policy step with a meta-action for each of several controlled vehicles
+    /// ((index in `vehicles`, meta-action), applied in that order), calling `on_frame` after
+    /// every frame.
+    pub fn policy_step_commands(
+        &mut self,
+        commands: &[(usize, MetaAction)],
+        on_frame: impl FnMut(&[Vehicle], &SimClock, FrameReport),
+    ) {
         policy_step(
             &self.network,
             &mut self.vehicles,
             &mut self.clock,
             &self.params,
             &mut self.scratch,
-            command,
+            commands,
             on_frame,
         );
     }

@@ -65,12 +65,22 @@ def _register() -> None:
             entry_point="cppo.envs:IntersectionStockEnv",
         )
     # highway-env's ids under our namespace, with highway-env's config dict (cppo.highway).
-    if "cppo/intersection-v0" not in _gym.registry:
-        _gym.register(
-            id="cppo/intersection-v0",
-            entry_point="cppo.highway.intersection:IntersectionEnv",
-            vector_entry_point="cppo.highway.vector:IntersectionVectorEnv",
-        )
+    # The two wrapped ids are factories that return the env in MultiAgentWrapper:
+    # Gymnasium refuses a vector entry point beside `additional_wrappers`.
+    for name, entry, vector in (
+        ("intersection-v0", "IntersectionEnv", "IntersectionVectorEnv"),
+        ("intersection-v1", "ContinuousIntersectionEnv", "make_vec_v1"),
+        ("intersection-v2", "ConnectedLaneIntersectionEnv", "make_vec_v2"),
+        ("intersection-multi-agent-v0", "MultiAgentIntersectionEnv", "make_vec_multi_agent_v0"),
+        ("intersection-multi-agent-v1", "make_multi_agent_v1", "make_vec_multi_agent_v1"),
+        ("intersection-multi-agent-v2", "make_multi_agent_v2", "make_vec_multi_agent_v2"),
+    ):
+        if f"cppo/{name}" not in _gym.registry:
+            _gym.register(
+                id=f"cppo/{name}",
+                entry_point=f"cppo.highway.intersection:{entry}",
+                vector_entry_point=f"cppo.highway.vector:{vector}",
+            )
 
 
 _register()

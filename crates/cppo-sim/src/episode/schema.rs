@@ -267,6 +267,11 @@ pub struct VehicleState {
     pub target_speeds: Option<Vec<f64>>,
     #[serde(default)]
     pub speed_index: Option<usize>,
+    /// `BicycleVehicle` only: lateral speed (m/s) and yaw rate (rad/s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lateral_speed: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub yaw_rate: Option<f64>,
 }
 
 /// The info dict of a step (and of the reset, with `action` null).

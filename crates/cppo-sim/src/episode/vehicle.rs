@@ -26,10 +26,11 @@ pub fn vehicle_from_state(
         "IDMVehicle" => VehicleKind::Idm,
         "MDPVehicle" => VehicleKind::Mdp,
         "Vehicle" => VehicleKind::Commanded,
+        "BicycleVehicle" => VehicleKind::Bicycle,
         _ => {
             return Err(bad(
                 "class",
-                "\"IDMVehicle\", \"MDPVehicle\" or \"Vehicle\"",
+                "\"IDMVehicle\", \"MDPVehicle\", \"Vehicle\" or \"BicycleVehicle\"",
             ))
         }
     };
@@ -209,6 +210,15 @@ pub fn vehicle_from_state(
         VehicleKind::Commanded => {
             v.target_speed = 0.0;
             v.enable_lane_change = false;
+        }
+        VehicleKind::Bicycle => {
+            v.target_speed = 0.0;
+            v.enable_lane_change = false;
+            v.lateral_speed_mps = state.lateral_speed.unwrap_or(0.0);
+            v.yaw_rate_radps = state.yaw_rate.unwrap_or(0.0);
+            if !(v.lateral_speed_mps.is_finite() && v.yaw_rate_radps.is_finite()) {
+                return Err(bad("lateral_speed", "a finite lateral speed and yaw rate"));
+            }
         }
     }
     Ok(v)

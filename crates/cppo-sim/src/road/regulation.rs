@@ -237,7 +237,8 @@ pub fn poses_conflict(
 
 /// `v.predict_trajectory_constant_speed(times)`: along the route for highway-env's
 /// `ControlledVehicle`s (IDM traffic, `MDPVehicle`), by the kinematic model under constant
-/// steering for a plain commanded `Vehicle`.
+/// steering for a plain commanded `Vehicle`, by RK4 steps under constant steering for a
+/// `BicycleVehicle`.
 fn predict(
     v: &Vehicle,
     network: &RoadNetwork,
@@ -247,6 +248,8 @@ fn predict(
 ) {
     if v.kind == VehicleKind::Commanded {
         predict_constant_steering(v, times_s, out);
+    } else if v.kind == VehicleKind::Bicycle {
+        crate::vehicle::dynamics::predict_constant_steering(v, times_s, out);
     } else {
         predict_along_route(v, network, times_s, out, quirks.route_prediction_jump);
     }

@@ -148,6 +148,8 @@ impl Vehicle {
             position,
             heading,
             speed,
+            lateral_speed_mps: 0.0,
+            yaw_rate_radps: 0.0,
             action: LowLevelAction::default(),
             crashed: false,
             hit: false,

@@ -14,6 +14,7 @@
 pub mod behavior;
 pub mod collision;
 pub mod controller;
+pub mod dynamics;
 pub mod kinematics;
 
 use crate::math::Vec2;
@@ -31,6 +32,10 @@ pub enum VehicleKind {
     /// `DiscreteAction` (`dynamical: False`), driven by low-level commands that it holds
     /// between decisions. No route, no controller; never yields.
     Commanded,
+    /// highway-env's `BicycleVehicle`: the controlled ego of `ContinuousAction` /
+    /// `DiscreteAction` with `dynamical: True`, a dynamical bicycle with tyre slip integrated
+    /// by RK4 ([`dynamics`]). Commanded like [`VehicleKind::Commanded`].
+    Bicycle,
 }
 
 /// Physical and controller parameters of one vehicle (highway-env's class constants).
@@ -165,6 +170,10 @@ pub struct Vehicle {
     pub heading: f64,
     /// Signed speed along the heading (m/s).
     pub speed: f64,
+    /// [`VehicleKind::Bicycle`] only: lateral speed in the body frame (m/s) and yaw rate
+    /// (rad/s); 0 for the kinematic classes.
+    pub lateral_speed_mps: f64,
+    pub yaw_rate_radps: f64,
     /// Last low-level command (overwritten by `act()` before it is used).
     pub action: LowLevelAction,
     pub crashed: bool,
@@ -220,7 +229,8 @@ impl Vehicle {
         Vec2::from_heading(self.heading)
     }
 
-    /// Whether this is a controlled vehicle (an `MDPVehicle` or a commanded `Vehicle`).
+    /// Whether this is a controlled vehicle (an `MDPVehicle`, a commanded `Vehicle` or a
+    /// `BicycleVehicle`).
     pub fn is_ego(&self) -> bool {
         self.kind != VehicleKind::Idm
     }

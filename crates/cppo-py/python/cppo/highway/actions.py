@@ -3,8 +3,9 @@ of ``config["action"]``, the Rust core's keys, the Gymnasium space, and how an a
 reaches the core.
 
 ``DiscreteMetaAction`` drives an ``MDPVehicle``; ``ContinuousAction`` and ``DiscreteAction``
-with ``dynamical: False`` drive a plain ``Vehicle`` by acceleration and steering.
-``dynamical: True`` (the ``BicycleVehicle`` of intersection-v1) is not simulated yet.
+drive a plain ``Vehicle`` by acceleration and steering, or with ``dynamical: True`` the
+dynamical ``BicycleVehicle`` (intersection-v1). ``MultiAgentAction`` gives each controlled
+vehicle its own action of the type of its ``action_config``.
 """
 
 from __future__ import annotations
@@ -61,7 +62,8 @@ ACTION_TYPES = {
     "DiscreteMetaAction": None,
     "ContinuousAction": None,
     "DiscreteAction": None,
-    "MultiAgentAction": "multi-agent intersections are not yet supported",
+    # Wraps a per-agent type (cppo.highway.checks.multi_agent_entry), never reaches here.
+    "MultiAgentAction": "it must wrap a per-agent action type",
 }
 
 _DEFAULTS = {
@@ -86,11 +88,7 @@ def action_config(entry: Any) -> dict[str, Any]:
     if kind == "DiscreteMetaAction":
         core["target_speeds_mps"] = _target_speeds(act["target_speeds"])
         return core
-    if as_bool(act, "dynamical", "action.dynamical"):
-        raise ValueError(
-            "config[action.dynamical] = True: highway-env accepts it (intersection-v1's "
-            "BicycleVehicle), but this package does not simulate the dynamical bicycle yet"
-        )
+    core["dynamical"] = as_bool(act, "dynamical", "action.dynamical")
     core["acceleration_range_mps2"] = _range(act, "acceleration_range", ACCELERATION_RANGE)
     core["steering_range_rad"] = _range(act, "steering_range", STEERING_RANGE)
     core["clip"] = as_bool(act, "clip", "action.clip")
@@ -126,20 +124,51 @@ def _range(act: Mapping[str, Any], key: str, default: tuple[float, float]) -> li
     return pair(value, f"action.{key}")
 
 
-def action_space(core: Any) -> spaces.Space:
-    """highway-env's ``ActionType.space()`` of the core env's action type."""
+def agent_action_space(core: Any) -> spaces.Space:
+    """highway-env's ``ActionType.space()`` of one controlled vehicle."""
     if core.action_kind == "ContinuousAction":
         return spaces.Box(-1.0, 1.0, shape=(core.continuous_action_size,), dtype=np.float32)
     return spaces.Discrete(core.num_actions)
 
 
-def step_core(core: Any, action: Any) -> tuple:
-    """One decision of the core env with ``action`` as highway-env's action type takes it."""
-    if core.action_kind != "ContinuousAction":
-        return core.step(int(action))
+def action_space(core: Any, multi_agent: bool = False) -> spaces.Space:
+    """highway-env's ``ActionType.space()`` of the core env's action type; with
+    ``MultiAgentAction`` a Tuple of one per controlled vehicle."""
+    if multi_agent:
+        return spaces.Tuple([agent_action_space(core) for _ in range(core.agent_count)])
+    return agent_action_space(core)
+
+
+def _continuous_values(action: Any, path: str) -> tuple[list[float], bool]:
     values = np.asarray(action)
     if values.dtype.kind not in "fiu":
-        raise ValueError(f"action: expected numbers, got {action!r}")
+        raise ValueError(f"{path}: expected numbers, got {action!r}")
     # highway-env maps float32 values (its action space's dtype) in float32 arithmetic.
-    float32 = values.dtype == np.float32
-    return core.step_continuous([float(v) for v in values.reshape(-1)], float32)
+    return [float(v) for v in values.reshape(-1)], values.dtype == np.float32
+
+
+def step_core(core: Any, action: Any, multi_agent: bool = False) -> tuple:
+    """One decision of the core env with ``action`` as highway-env's action type takes it:
+    one action, or with ``MultiAgentAction`` a tuple of one per controlled vehicle. A single
+    action type moves only the first controlled vehicle, as highway-env's does."""
+    if multi_agent:
+        n = core.agent_count
+        if not isinstance(action, (tuple, list)) or len(action) != n:
+            raise ValueError(
+                f"action: expected a tuple of {n} actions (MultiAgentAction), one per "
+                f"controlled vehicle, got {action!r}"
+            )
+        actions = list(action)
+    else:
+        actions = [action]
+    if core.action_kind != "ContinuousAction":
+        return core.step_agents([int(a) for a in actions])
+    flat: list[float] = []
+    dtypes = set()
+    for k, a in enumerate(actions):
+        values, float32 = _continuous_values(a, f"action[{k}]" if multi_agent else "action")
+        flat.extend(values)
+        dtypes.add(float32)
+    if len(dtypes) > 1:
+        raise ValueError("action: every agent's action must have the same dtype")
+    return core.step_continuous(flat, dtypes.pop())

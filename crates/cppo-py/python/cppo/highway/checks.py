@@ -9,9 +9,10 @@ import warnings
 from collections.abc import Mapping
 from typing import Any
 
-# Keys an entry may carry without a warning: `type`, and `flatten`, which highway-env's own
-# intersection defaults pass to Kinematics (it ignores it).
-QUIET_EXTRA_KEYS = {"type", "flatten"}
+# Keys an entry may carry without a warning: `type`; `flatten`, which highway-env's own
+# intersection defaults pass to Kinematics, and `target_speeds`, which intersection-v1's pass
+# to ContinuousAction (both ignore them).
+QUIET_EXTRA_KEYS = {"type", "flatten", "target_speeds"}
 
 _warned: set[tuple[str, ...]] = set()
 
@@ -77,3 +78,20 @@ def kind_of(entry: Any, path: str, kinds: Mapping[str, str | None]) -> str:
     if why is not None:
         raise ValueError(f"config[{path}.type] = {kind!r}: highway-env accepts it, but {why}")
     return kind
+
+
+def multi_agent_entry(entry: Any, path: str, multi_type: str, inner_key: str) -> tuple[Any, bool]:
+    """The per-agent entry of ``config[path]`` and whether it is wrapped in ``multi_type``
+    (``MultiAgentObservation`` / ``MultiAgentAction``, whose ``inner_key`` holds the
+    per-agent type's entry)."""
+    if not (isinstance(entry, Mapping) and entry.get("type") == multi_type):
+        return entry, False
+    if inner_key not in entry:
+        # highway-env: TypeError, a missing positional argument of the class.
+        raise fail(path, f"a {multi_type} entry with its {inner_key!r}", entry)
+    extra = [k for k in entry if k not in (inner_key, "type")]
+    warn_ignored(f"config['{path}']", extra)
+    inner = entry[inner_key]
+    if isinstance(inner, Mapping) and inner.get("type") == multi_type:
+        raise fail(f"{path}.{inner_key}.type", f"a per-agent type, not {multi_type}", multi_type)
+    return inner, True

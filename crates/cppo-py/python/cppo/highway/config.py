@@ -14,11 +14,20 @@ package cannot honour yet is a ``ValueError`` that says so, never silently dropp
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Mapping
 from typing import Any
 
 from cppo.highway.actions import action_config
-from cppo.highway.checks import as_bool, as_int, as_number, fail, pair, warn_ignored
+from cppo.highway.checks import (
+    as_bool,
+    as_int,
+    as_number,
+    fail,
+    multi_agent_entry,
+    pair,
+    warn_ignored,
+)
 from cppo.highway.observations import observation_config
 
 #: ``AbstractEnv.default_config()`` of highway-env 1.12.1.
@@ -75,6 +84,68 @@ INTERSECTION_V0_DEFAULTS: dict[str, Any] = {
     "offroad_terminal": False,
 }
 
+_KINEMATICS_V0 = INTERSECTION_V0_DEFAULTS["observation"]
+_META_ACTION_V0 = INTERSECTION_V0_DEFAULTS["action"]
+
+#: ``ContinuousIntersectionEnv.default_config()`` (intersection-v1): continuous throttle and
+#: steering of a dynamical ``BicycleVehicle``, a 5-row Kinematics with lane offsets.
+INTERSECTION_V1_DEFAULTS: dict[str, Any] = {
+    **INTERSECTION_V0_DEFAULTS,
+    "observation": {
+        "type": "Kinematics",
+        "vehicles_count": 5,
+        "features": ["presence", "x", "y", "vx", "vy", "long_off", "lat_off", "ang_off"],
+        "features_range": {"x": [-100, 100], "y": [-100, 100], "vx": [-20, 20], "vy": [-20, 20]},
+        "absolute": True,
+        "flatten": False,
+        "observe_intentions": False,
+    },
+    "action": {
+        "type": "ContinuousAction",
+        "steering_range": [-math.pi / 3, math.pi / 3],
+        "longitudinal": True,
+        "lateral": True,
+        "dynamical": True,
+        "target_speeds": [0, 4.5, 9],
+    },
+}
+
+#: ``ConnectedLaneIntersectionEnv.default_config()`` (intersection-v2): v0 with the
+#: connected-lane neighbour search of highway-env 1.12 (``ConnectedLaneNeighboursMixin``).
+INTERSECTION_V2_DEFAULTS: dict[str, Any] = {
+    **INTERSECTION_V0_DEFAULTS,
+    "neighbour_vehicles_connected_lanes": True,
+}
+
+#: ``MultiAgentIntersectionEnv.default_config()`` (intersection-multi-agent-v0 and -v1): two
+#: controlled vehicles, each with v0's meta-actions and Kinematics.
+MULTI_AGENT_V0_DEFAULTS: dict[str, Any] = {
+    **INTERSECTION_V0_DEFAULTS,
+    "action": {
+        "type": "MultiAgentAction",
+        "action_config": {
+            "type": "DiscreteMetaAction",
+            "lateral": False,
+            "longitudinal": True,
+            "target_speeds": [0, 4.5, 9],
+        },
+    },
+    "observation": {
+        "type": "MultiAgentObservation",
+        "observation_config": dict(_KINEMATICS_V0),
+    },
+    "controlled_vehicles": 2,
+}
+
+#: ``ConnectedLaneMultiAgentIntersectionEnv.default_config()`` (intersection-multi-agent-v2).
+MULTI_AGENT_V2_DEFAULTS: dict[str, Any] = {
+    **MULTI_AGENT_V0_DEFAULTS,
+    "neighbour_vehicles_connected_lanes": True,
+}
+
+#: The most controlled vehicles the core simulates (agent k starts on approach k mod 4).
+MAX_CONTROLLED_VEHICLES = 16
+
 # Top-level keys that only concern highway-env's pygame viewer; our renderer takes the frame
 # size (`screen_width`, `screen_height`) and nothing else from them.
 RENDER_KEYS = {
@@ -107,11 +178,9 @@ def to_core_config(config: Mapping[str, Any], quirks: Any = "highway_env_1_12") 
             f"config[other_vehicles_type] = {config['other_vehicles_type']!r}: only "
             f"{ABSTRACT_ENV_DEFAULTS['other_vehicles_type']!r} is simulated"
         )
-    if as_int(config, "controlled_vehicles", "controlled_vehicles", 1, 1000) != 1:
-        raise ValueError(
-            f"config[controlled_vehicles] = {config['controlled_vehicles']!r}: highway-env "
-            "accepts it, but several controlled vehicles are not yet supported"
-        )
+    controlled = as_int(
+        config, "controlled_vehicles", "controlled_vehicles", 1, MAX_CONTROLLED_VEHICLES
+    )
     if as_bool(config, "manual_control", "manual_control"):
         raise ValueError("config[manual_control] = True: there is no keyboard control here")
     for key in ("show_trajectories",):
@@ -124,8 +193,14 @@ def to_core_config(config: Mapping[str, Any], quirks: Any = "highway_env_1_12") 
     policy = as_int(config, "policy_frequency", "policy_frequency", 1, 1000)
     if policy > sim:
         raise fail("policy_frequency", f"at most simulation_frequency ({sim})", policy)
-    action = action_config(config["action"])
-    observation = observation_config(config["observation"])
+    action_entry, _ = multi_agent_entry(
+        config["action"], "action", "MultiAgentAction", "action_config"
+    )
+    observation_entry, _ = multi_agent_entry(
+        config["observation"], "observation", "MultiAgentObservation", "observation_config"
+    )
+    action = action_config(action_entry)
+    observation = observation_config(observation_entry)
     if observation["type"] == "TimeToCollision" and action["type"] != "DiscreteMetaAction":
         # highway-env's TTC reads the ego's target speeds: an AttributeError on a plain Vehicle.
         raise fail(
@@ -151,10 +226,22 @@ def to_core_config(config: Mapping[str, Any], quirks: Any = "highway_env_1_12") 
         "neighbour_vehicles_connected_lanes": as_bool(
             config, "neighbour_vehicles_connected_lanes", "neighbour_vehicles_connected_lanes"
         ),
+        "controlled_vehicles": controlled,
         "action": action,
         "observation": observation,
         "quirks": quirks,
     }
+
+
+def multi_agent_io(config: Mapping[str, Any]) -> tuple[bool, bool]:
+    """Whether the action and the observation are ``MultiAgentAction`` /
+    ``MultiAgentObservation`` (a Tuple of one per controlled vehicle)."""
+    action = config["action"]
+    observation = config["observation"]
+    return (
+        isinstance(action, Mapping) and action.get("type") == "MultiAgentAction",
+        isinstance(observation, Mapping) and observation.get("type") == "MultiAgentObservation",
+    )
 
 
 def frame_size(config: Mapping[str, Any]) -> tuple[int, int]:

@@ -1,7 +1,22 @@
-"""``cppo/intersection-v0``: highway-env 1.12.1's ``intersection-v0`` behind highway-env's own
-interface: its config dict (:mod:`cppo.highway.config`), ``configure()``, ``config``,
-``default_config()``, its spaces, its info dict, on the Rust core's
-:class:`cppo.IntersectionStockEnv` logic (every highway-env bug switch on).
+"""highway-env 1.12.1's intersection family behind highway-env's own interface: its config
+dict (:mod:`cppo.highway.config`), ``configure()``, ``config``, ``default_config()``, its
+spaces, its info dict, on the Rust core's :class:`cppo.IntersectionStockEnv` logic (every
+highway-env bug switch on).
+
+=================================  ==========================================================
+``cppo/intersection-v0``           :class:`IntersectionEnv`
+``cppo/intersection-v1``           :class:`ContinuousIntersectionEnv` (dynamical bicycle)
+``cppo/intersection-v2``           :class:`ConnectedLaneIntersectionEnv`
+``cppo/intersection-multi-agent-v0``  :class:`MultiAgentIntersectionEnv`
+``cppo/intersection-multi-agent-v1``  the same in :class:`MultiAgentWrapper`
+``cppo/intersection-multi-agent-v2``  :class:`ConnectedLaneMultiAgentIntersectionEnv` in
+                                   :class:`MultiAgentWrapper`
+=================================  ==========================================================
+
+One difference from highway-env, on purpose: with ``MultiAgentAction`` /
+``MultiAgentObservation`` the spaces hold one entry per configured controlled vehicle from
+the start. highway-env builds them from the vehicles of the last reset, so before the first
+``reset()`` its spaces are empty Tuples; after it they are equal.
 """
 
 from __future__ import annotations
@@ -19,7 +34,8 @@ from cppo.seeding import HIGHWAY_SEED_BITS, check_seed, core_reset
 
 
 class IntersectionEnv(gym.Env):
-    """highway-env's ``IntersectionEnv`` (``intersection-v0``).
+    """highway-env's ``IntersectionEnv`` (``intersection-v0``); its subclasses are the other
+    intersection ids (their defaults differ, nothing else).
 
     Args:
         config: highway-env's config dict, merged into :meth:`default_config` as highway-env
@@ -47,10 +63,13 @@ class IntersectionEnv(gym.Env):
         self._built: dict[str, Any] | None = None
         self._define_spaces()
 
+    #: highway-env's ``default_config()`` of the class.
+    DEFAULTS: dict[str, Any] = he_config.INTERSECTION_V0_DEFAULTS
+
     @classmethod
     def default_config(cls) -> dict[str, Any]:
-        """``IntersectionEnv.default_config()`` of highway-env 1.12.1 (a fresh copy)."""
-        return he_config.merge(he_config.INTERSECTION_V0_DEFAULTS, None)
+        """The class's ``default_config()`` of highway-env 1.12.1 (a fresh copy)."""
+        return he_config.merge(cls.DEFAULTS, None)
 
     def configure(self, config: dict[str, Any]) -> None:
         """highway-env's ``configure``: a shallow update; it takes effect at the next
@@ -70,11 +89,13 @@ class IntersectionEnv(gym.Env):
         self._frame = he_config.frame_size(self.config)
         # highway-env's update_metadata: two frames per decision played back in real time.
         self.metadata = {**self.metadata, "render_fps": 2 * self.config["policy_frequency"]}
-        self.observation_space = he_observations.observation_space(
-            self._core, core_config["observation"]
-        )
-        self._shape = self.observation_space.shape
-        self.action_space = he_actions.action_space(self._core)
+        self._multi_action, self._multi_observation = he_config.multi_agent_io(self.config)
+        agent_space = he_observations.observation_space(self._core, core_config["observation"])
+        if self._multi_observation:
+            self.observation_space = gym.spaces.Tuple([agent_space] * self._core.agent_count)
+        else:
+            self.observation_space = agent_space
+        self.action_space = he_actions.action_space(self._core, self._multi_action)
         self.action_names = list(self._core.action_names)
 
     def reset(
@@ -93,25 +114,24 @@ class IntersectionEnv(gym.Env):
         return obs, info
 
     def _info(self, core_info: dict[str, Any], action: Any) -> dict[str, Any]:
+        """highway-env's info: the first controlled vehicle's speed and crash, each reward
+        component averaged over the controlled vehicles (floats, as ``_rewards`` divides the
+        sums), and each vehicle's reward and termination."""
         rewards = core_info["rewards"]
-        agent_reward = core_info["reward"]
+        agents = core_info["agents"]
         return {
             "speed": core_info["speed"],
             "crashed": core_info["crashed"],
             "action": action,
-            "rewards": {
-                "collision_reward": bool(rewards["collision_reward"]),
-                "high_speed_reward": float(rewards["high_speed_reward"]),
-                "arrived_reward": bool(rewards["arrived_reward"]),
-                "on_road_reward": bool(rewards["on_road_reward"]),
-            },
-            "agents_rewards": (agent_reward,),
-            "agents_terminated": (bool(core_info["crashed"] or core_info["arrived"]),),
+            "rewards": {name: float(rewards[name]) for name in REWARD_COMPONENTS},
+            "agents_rewards": tuple(float(a["reward"]) for a in agents),
+            "agents_terminated": tuple(bool(a["terminated"]) for a in agents),
         }
 
-    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        obs, reward, terminated, truncated, core_info = he_actions.step_core(self._core, action)
-        core_info = {**core_info, "reward": reward}
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, core_info = he_actions.step_core(
+            self._core, action, self._multi_action
+        )
         info = self._info(core_info, action=action)
         obs = he_observations.as_numpy(obs, self.observation_space)
         return obs, reward, terminated, truncated, info
@@ -120,3 +140,63 @@ class IntersectionEnv(gym.Env):
         if self.render_mode == "rgb_array":
             return self._core.render_rgb(*self._frame)
         return None
+
+
+#: highway-env's ``info["rewards"]`` keys, in its order.
+REWARD_COMPONENTS = ("collision_reward", "high_speed_reward", "arrived_reward", "on_road_reward")
+
+
+class ContinuousIntersectionEnv(IntersectionEnv):
+    """highway-env's ``ContinuousIntersectionEnv`` (``intersection-v1``): throttle and
+    steering of the dynamical ``BicycleVehicle``, a 5-row Kinematics with lane offsets."""
+
+    DEFAULTS = he_config.INTERSECTION_V1_DEFAULTS
+
+
+class ConnectedLaneIntersectionEnv(IntersectionEnv):
+    """highway-env's ``ConnectedLaneIntersectionEnv`` (``intersection-v2``): v0 with
+    ``neighbour_vehicles_connected_lanes``."""
+
+    DEFAULTS = he_config.INTERSECTION_V2_DEFAULTS
+
+
+class MultiAgentIntersectionEnv(IntersectionEnv):
+    """highway-env's ``MultiAgentIntersectionEnv`` (``intersection-multi-agent-v0``; in
+    :class:`MultiAgentWrapper`, ``-v1``): two controlled vehicles by default, from the south
+    and the west, a Tuple of actions in and a Tuple of observations out; the reward is their
+    mean, and the episode ends when one crashes or all arrive."""
+
+    DEFAULTS = he_config.MULTI_AGENT_V0_DEFAULTS
+
+
+class ConnectedLaneMultiAgentIntersectionEnv(IntersectionEnv):
+    """highway-env's ``ConnectedLaneMultiAgentIntersectionEnv`` (in
+    :class:`MultiAgentWrapper`, ``intersection-multi-agent-v2``)."""
+
+    DEFAULTS = he_config.MULTI_AGENT_V2_DEFAULTS
+
+
+class MultiAgentWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """highway-env's ``MultiAgentWrapper``: ``step`` returns each controlled vehicle's reward
+    and termination (``info["agents_rewards"]``, ``info["agents_terminated"]``) instead of
+    the aggregates; truncation stays one flag."""
+
+    def __init__(self, env: gym.Env) -> None:
+        gym.Wrapper.__init__(self, env)
+        gym.utils.RecordConstructorArgs.__init__(self)
+
+    def step(self, action: Any) -> tuple[Any, tuple, tuple, bool, dict[str, Any]]:
+        obs, _, _, truncated, info = self.env.step(action)
+        return obs, info["agents_rewards"], info["agents_terminated"], truncated, info
+
+
+def make_multi_agent_v1(**kwargs: Any) -> MultiAgentWrapper:
+    """``cppo/intersection-multi-agent-v1``: :class:`MultiAgentIntersectionEnv` in
+    :class:`MultiAgentWrapper` (``gym.make``'s keyword arguments go to the env)."""
+    return MultiAgentWrapper(MultiAgentIntersectionEnv(**kwargs))
+
+
+def make_multi_agent_v2(**kwargs: Any) -> MultiAgentWrapper:
+    """``cppo/intersection-multi-agent-v2``: :class:`ConnectedLaneMultiAgentIntersectionEnv`
+    in :class:`MultiAgentWrapper`."""
+    return MultiAgentWrapper(ConnectedLaneMultiAgentIntersectionEnv(**kwargs))

@@ -74,7 +74,8 @@ OBSERVATION_TYPES = {
     "KinematicsGoal": "not an intersection observation",
     "AttributesObservation": "not an intersection observation",
     "ExitObservation": "not an intersection observation",
-    "MultiAgentObservation": "multi-agent intersections are not yet supported",
+    # Wraps a per-agent type (cppo.highway.checks.multi_agent_entry), never reaches here.
+    "MultiAgentObservation": "it must wrap a per-agent observation type",
     "TupleObservation": "not yet supported",
 }
 
@@ -199,7 +200,12 @@ def observation_space(core: Any, observation: Mapping[str, Any]) -> spaces.Space
     return spaces.Box(low=-np.inf, high=np.inf, shape=shape, dtype=np.float32)
 
 
-def as_numpy(obs: np.ndarray, space: spaces.Box) -> np.ndarray:
-    """The core's flat float32 observation in the space's shape and dtype."""
-    obs = obs.reshape(space.shape)
+def as_numpy(obs: np.ndarray, space: spaces.Space) -> Any:
+    """The core's flat float32 observation in the space's shape and dtype: one array, or for
+    a ``MultiAgentObservation``'s Tuple space a tuple of the agents' arrays (the core's buffer
+    holds every agent's observation in turn; a single-agent space takes the first)."""
+    if isinstance(space, spaces.Tuple):
+        agents = obs.reshape(-1, *space.spaces[0].shape) if space.spaces else obs[:0]
+        return tuple(as_numpy(agents[k], s) for k, s in enumerate(space.spaces))
+    obs = obs[: int(np.prod(space.shape))].reshape(space.shape)
     return obs if space.dtype == np.float32 else obs.astype(space.dtype)

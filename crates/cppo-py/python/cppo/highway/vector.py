@@ -3,7 +3,16 @@ intersection-v0 environments stepped together in Rust (:class:`cppo._core.StockB
 the observations, rewards, flags and infos of Gymnasium's ``SyncVectorEnv`` over N single
 ``cppo/intersection-v0`` envs with same-step autoreset: sub-env i of ``reset(seed=s)`` plays
 highway-env's episode ``s + i``, and an episode that ends is reset in the same step (its last
-observation and info in ``infos["final_obs"]`` / ``infos["final_info"]``)."""
+observation and info in ``infos["final_obs"]`` / ``infos["final_info"]``).
+
+The other intersection ids vectorise the same way. With ``MultiAgentObservation`` /
+``MultiAgentAction`` the batched spaces are Gymnasium's ``batch_space`` of the Tuples: a tuple
+of per-agent arrays out, a tuple of per-agent action arrays in. Under
+``MultiAgentWrapper`` (``intersection-multi-agent-v1`` / ``-v2``) the rewards and terminations
+are per agent, ``[N, agents]``, as the wrapper returns them; an env is reset when its episode
+ends as highway-env's ``_is_terminated`` says (a crash, or every vehicle arrived) or is
+truncated. (highway-env's own ``make_vec`` of those two ids fails: its ``SyncVectorEnv``
+cannot store a tuple reward.)"""
 
 from __future__ import annotations
 
@@ -15,7 +24,14 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from cppo import _core
-from cppo.highway.intersection import IntersectionEnv
+from cppo.highway.intersection import (
+    REWARD_COMPONENTS,
+    ConnectedLaneIntersectionEnv,
+    ConnectedLaneMultiAgentIntersectionEnv,
+    ContinuousIntersectionEnv,
+    IntersectionEnv,
+    MultiAgentIntersectionEnv,
+)
 from cppo.seeding import HIGHWAY_SEED_BITS, check_seed
 
 
@@ -29,6 +45,10 @@ class IntersectionVectorEnv(VectorEnv):
         num_threads: threads that step the envs (None: one per core).
         copy: return copies of the observations (True, as ``SyncVectorEnv``) or the Rust
             buffers themselves, overwritten by the next step.
+        env_class: the single env's class (its ``default_config``): one of
+            :mod:`cppo.highway.intersection`'s.
+        per_agent: return each controlled vehicle's reward and termination
+            (``MultiAgentWrapper``'s), ``[N, agents]``.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
@@ -41,24 +61,40 @@ class IntersectionVectorEnv(VectorEnv):
         num_threads: int | None = None,
         copy: bool = True,
         render_mode: str | None = None,
+        env_class: type[IntersectionEnv] = IntersectionEnv,
+        per_agent: bool = False,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs: expected an integer >= 1, got {num_envs!r}")
         if render_mode is not None:
             raise ValueError("render_mode: the vector env does not render; use single envs")
-        single = IntersectionEnv(config=config, quirks=quirks)
+        single = env_class(config=config, quirks=quirks)
         single._define_spaces()
         self.config = single.config
         self.num_envs = num_envs
         self.copy = copy
+        self._per_agent = per_agent
+        self._multi_action = single._multi_action
+        self._multi_observation = single._multi_observation
         self._batch = _core.StockBatch(num_envs, single._built, num_threads)
+        self._agents = self._batch.agent_count
         self.single_observation_space = single.observation_space
         self.single_action_space = single.action_space
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
-        self._continuous = isinstance(self.single_action_space, gym.spaces.Box)
+        agent_action = (
+            self.single_action_space[0] if self._multi_action else self.single_action_space
+        )
+        self._continuous = isinstance(agent_action, gym.spaces.Box)
         self._seeded = np.zeros(num_envs, dtype=bool)
-        self._shape = (num_envs, *self.single_observation_space.shape)
+        agent_obs = (
+            self.single_observation_space[0]
+            if self._multi_observation
+            else self.single_observation_space
+        )
+        self._agent_obs_space = agent_obs
+        # The core's rows hold every agent's observation in turn.
+        self._shape = (num_envs, self._agents, *agent_obs.shape)
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -89,24 +125,48 @@ class IntersectionVectorEnv(VectorEnv):
         infos = self._infos(self._batch.infos(), self._sampled_actions(self.num_envs))
         return self._observations(), infos
 
-    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
-        want = self.action_space.shape
-        if np.shape(actions) != want:
+    def _per_env_actions(self, actions: Any) -> np.ndarray:
+        """The actions as ``[N, agents, ...]`` (``[N, ...]`` for a single action type)."""
+        if not self._multi_action:
+            want = self.action_space.shape
+            if np.shape(actions) != want:
+                raise ValueError(
+                    f"actions: expected shape {want} (one action per env), got {np.shape(actions)}"
+                )
+            return np.asarray(actions)
+        if not isinstance(actions, (tuple, list)) or len(actions) != self._agents:
             raise ValueError(
-                f"actions: expected shape {want} (one action per env), got {np.shape(actions)}"
+                f"actions: expected a tuple of {self._agents} arrays (MultiAgentAction's batched "
+                f"space: one per controlled vehicle), got {type(actions).__name__}"
             )
+        per_agent = [np.asarray(a) for a in actions]
+        for k, (a, space) in enumerate(zip(per_agent, self.action_space.spaces)):
+            if a.shape != space.shape:
+                raise ValueError(f"actions[{k}]: expected shape {space.shape}, got {a.shape}")
+        return np.stack(per_agent, axis=1)
+
+    def _played(self, actions: Any, per_env: np.ndarray) -> np.ndarray:
+        """Each env's action as its info reports it: the array row, or with
+        ``MultiAgentAction`` the tuple of its agents' actions (an object array)."""
+        if not self._multi_action:
+            return np.array(per_env, copy=True)
+        out = np.empty(self.num_envs, dtype=object)
+        for i in range(self.num_envs):
+            out[i] = tuple(np.asarray(a)[i] for a in actions)
+        return out
+
+    def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict]:
+        per_env = self._per_env_actions(actions)
         if self._continuous:
-            values = np.asarray(actions)
-            float32 = values.dtype == np.float32
-            rows = np.ascontiguousarray(values, dtype=np.float64).reshape(self.num_envs, -1)
+            float32 = per_env.dtype == np.float32
+            rows = np.ascontiguousarray(per_env, dtype=np.float64).reshape(self.num_envs, -1)
             self._batch.step_continuous(rows, float32)
-            per_env = values.reshape(self.num_envs, -1)
         else:
-            per_env = np.asarray(actions).reshape(self.num_envs)
-            self._batch.step(np.ascontiguousarray(per_env, dtype=np.int64))
+            self._batch.step(np.ascontiguousarray(per_env, dtype=np.int64).reshape(-1))
         ended, final = self._batch.final_infos()
         ended = np.asarray(ended, dtype=bool)
-        actions_seen = np.array(per_env, copy=True)
+        played = self._played(actions, per_env)
+        actions_seen = played.copy()
         if ended.any():
             # The reset info of the next episode holds a sampled action, as highway-env's.
             actions_seen[ended] = self._sampled_actions(int(ended.sum()))
@@ -117,28 +177,52 @@ class IntersectionVectorEnv(VectorEnv):
             for i in np.flatnonzero(ended):
                 final_obs[i] = self._as_obs(rows[i].copy())
             infos["final_obs"], infos["_final_obs"] = final_obs, ended.copy()
-            infos["final_info"] = self._infos(final, per_env[ended], ended)
+            infos["final_info"] = self._infos(final, played[ended], ended)
             infos["_final_info"] = ended.copy()
+        if self._per_agent:
+            # MultiAgentWrapper: each vehicle's reward and termination, of the episode that
+            # ended where an env was reset.
+            rewards = np.array(infos["agents_reward_rows"], dtype=float)
+            terminated = np.array(infos["agents_terminated_rows"], dtype=bool)
+            if ended.any():
+                rewards[ended] = infos["final_info"]["agents_reward_rows"][ended]
+                terminated[ended] = infos["final_info"]["agents_terminated_rows"][ended]
+        else:
+            rewards = np.array(self._batch.rewards, copy=True)
+            terminated = np.array(self._batch.terminated, copy=True)
         return (
             self._observations(),
-            np.array(self._batch.rewards, copy=True),
-            np.array(self._batch.terminated, copy=True),
+            rewards,
+            terminated,
             np.array(self._batch.truncated, copy=True),
             infos,
         )
 
-    def _as_obs(self, obs: np.ndarray) -> np.ndarray:
-        space = self.single_observation_space
-        return obs if space.dtype == np.float32 else obs.astype(space.dtype)
+    def _as_obs(self, obs: np.ndarray) -> Any:
+        """One env's observation from its rows ``[agents, ...]``."""
+        space = self._agent_obs_space
+        obs = obs if space.dtype == np.float32 else obs.astype(space.dtype)
+        return tuple(obs) if self._multi_observation else obs[0]
 
-    def _observations(self) -> np.ndarray:
+    def _observations(self) -> Any:
         obs = np.asarray(self._batch.obs).reshape(self._shape)
-        if self.single_observation_space.dtype != np.float32:
-            return obs.astype(self.single_observation_space.dtype)
-        return obs.copy() if self.copy else obs
+        dtype = self._agent_obs_space.dtype
+        if dtype != np.float32:
+            obs = obs.astype(dtype)
+        elif self.copy:
+            obs = obs.copy()
+        if self._multi_observation:
+            return tuple(obs[:, k] for k in range(self._agents))
+        return obs[:, 0]
 
-    def _sampled_actions(self, count: int) -> np.ndarray:
-        return np.array([self.single_action_space.sample() for _ in range(count)])
+    def _sampled_actions(self, count: int) -> Any:
+        samples = [self.single_action_space.sample() for _ in range(count)]
+        if self._multi_action:
+            out = np.empty(count, dtype=object)
+            for i, sample in enumerate(samples):
+                out[i] = sample
+            return out
+        return np.array(samples)
 
     def _infos(
         self, core: dict[str, np.ndarray], actions: np.ndarray, rows: np.ndarray | None = None
@@ -161,30 +245,53 @@ class IntersectionVectorEnv(VectorEnv):
             return out
 
         crashed = np.asarray(core["crashed"], dtype=bool)
-        arrived = np.asarray(core["arrived"], dtype=bool)
-        reward = np.asarray(core["reward"], dtype=float)
-        rewards = {
-            "collision_reward": place(core["collision_reward"].astype(bool), bool),
-            "high_speed_reward": place(core["high_speed_reward"], float),
-            "arrived_reward": place(core["arrived_reward"].astype(bool), bool),
-            "on_road_reward": place(core["on_road_reward"].astype(bool), bool),
-        }
+        agents_reward = np.asarray(core["agents_reward"], dtype=float)
+        agents_terminated = np.asarray(core["agents_terminated"], dtype=bool)
+        rewards = {name: place(np.asarray(core[name], float), float) for name in REWARD_COMPONENTS}
         for key in list(rewards):
             rewards[f"_{key}"] = mask.copy()
-        action_dtype = self.single_action_space.dtype
+        if self._multi_action:
+            action = objects(list(actions))
+        else:
+            action_dtype = self.single_action_space.dtype
+            action = place(np.asarray(actions, dtype=action_dtype), action_dtype)
         infos = {
             "speed": place(core["speed"], float),
             "crashed": place(crashed, bool),
-            "action": place(np.asarray(actions, dtype=action_dtype), action_dtype),
+            "action": action,
             "rewards": rewards,
-            "agents_rewards": objects([(float(r),) for r in reward]),
-            "agents_terminated": objects([(bool(c or a),) for c, a in zip(crashed, arrived)]),
+            "agents_rewards": objects([tuple(float(r) for r in row) for row in agents_reward]),
+            "agents_terminated": objects(
+                [tuple(bool(t) for t in row) for row in agents_terminated]
+            ),
         }
         for key in list(infos):
             infos[f"_{key}"] = mask.copy()
+        if self._per_agent:
+            # The per-agent rows step() returns (not highway-env info keys).
+            infos["agents_reward_rows"] = place(agents_reward, float)
+            infos["agents_terminated_rows"] = place(agents_terminated, bool)
         return infos
 
 
 def make_vec(num_envs: int = 1, **kwargs: Any) -> IntersectionVectorEnv:
     """Gymnasium's ``vector_entry_point`` of ``cppo/intersection-v0``."""
     return IntersectionVectorEnv(num_envs=num_envs, **kwargs)
+
+
+def _entry(env_class: type[IntersectionEnv], per_agent: bool = False):
+    def make(num_envs: int = 1, **kwargs: Any) -> IntersectionVectorEnv:
+        return IntersectionVectorEnv(
+            num_envs=num_envs, env_class=env_class, per_agent=per_agent, **kwargs
+        )
+
+    make.__doc__ = f"Gymnasium's ``vector_entry_point`` of {env_class.__name__}."
+    return make
+
+
+# The vector entry points of the other intersection ids (cppo/__init__.py registers them).
+make_vec_v1 = _entry(ContinuousIntersectionEnv)
+make_vec_v2 = _entry(ConnectedLaneIntersectionEnv)
+make_vec_multi_agent_v0 = _entry(MultiAgentIntersectionEnv)
+make_vec_multi_agent_v1 = _entry(MultiAgentIntersectionEnv, per_agent=True)
+make_vec_multi_agent_v2 = _entry(ConnectedLaneMultiAgentIntersectionEnv, per_agent=True)

@@ -9,17 +9,18 @@
 //! stepping them one by one.
 
 use super::{
-    IntersectionConfig, IntersectionConfigError, IntersectionEnv, IntersectionEnvError,
-    IntersectionStepInfo,
+    AgentStepInfo, IntersectionConfig, IntersectionConfigError, IntersectionEnv,
+    IntersectionEnvError, IntersectionStepInfo,
 };
 use rayon::prelude::*;
 
-/// One step's actions, one per env.
+/// One step's actions, env after env (with several controlled vehicles, each env's agents
+/// in turn).
 #[derive(Debug, Clone, Copy)]
 pub enum BatchActions<'a> {
-    /// Discrete action indices (`DiscreteMetaAction`, `DiscreteAction`).
+    /// Discrete action indices (`DiscreteMetaAction`, `DiscreteAction`): one per agent.
     Discrete(&'a [u32]),
-    /// `ContinuousAction`: `size` values per env, row after row; `float32` as in
+    /// `ContinuousAction`: `size` values per agent, env after env; `float32` as in
     /// [`IntersectionEnv::step_continuous`].
     Continuous { values: &'a [f64], float32: bool },
 }
@@ -34,7 +35,24 @@ struct Slot {
     final_info: IntersectionStepInfo,
     /// Whether the episode ended in the last step.
     ended: bool,
+    /// Each agent's share of `info` and of `final_info` (capacity reserved: no allocation
+    /// in a step).
+    agents: Vec<AgentStepInfo>,
+    final_agents: Vec<AgentStepInfo>,
     error: Option<IntersectionEnvError>,
+}
+
+impl Slot {
+    /// Copy the env's per-agent infos into `agents` (or `final_agents`).
+    fn record_agents(&mut self, last: bool) {
+        let out = if last {
+            &mut self.final_agents
+        } else {
+            &mut self.agents
+        };
+        out.clear();
+        out.extend((0..self.env.agent_count()).filter_map(|k| self.env.agent_info(k)));
+    }
 }
 
 /// The batch and its buffers (row i belongs to env i).
@@ -75,12 +93,15 @@ impl IntersectionBatch {
     /// `num_envs` environments of one config (validated).
     pub fn new(cfg: IntersectionConfig, num_envs: usize) -> Result<Self, IntersectionConfigError> {
         let env = IntersectionEnv::new(cfg)?;
-        let obs_len = env.obs_dim();
+        let obs_len = env.obs_buffer_len();
+        let agents = env.agent_count();
         let slot = Slot {
             env,
             info: empty_info(),
             final_info: empty_info(),
             ended: false,
+            agents: Vec::with_capacity(agents),
+            final_agents: Vec::with_capacity(agents),
             error: None,
         };
         Ok(IntersectionBatch {
@@ -98,9 +119,26 @@ impl IntersectionBatch {
         self.slots.len()
     }
 
-    /// Length of one env's flat observation.
+    /// Length of one env's flat observation (every agent's, in agent order).
     pub fn obs_len(&self) -> usize {
         self.obs_len
+    }
+
+    /// Controlled vehicles per env.
+    pub fn agent_count(&self) -> usize {
+        self.slots.first().map_or(1, |s| s.env.agent_count())
+    }
+
+    /// Env i's per-agent infos of the last step or reset (the reset's where its episode
+    /// ended).
+    pub fn agent_infos(&self, i: usize) -> &[AgentStepInfo] {
+        &self.slots[i].agents
+    }
+
+    /// Env i's per-agent infos of the last step if its episode ended in it.
+    pub fn final_agent_infos(&self, i: usize) -> Option<&[AgentStepInfo]> {
+        let slot = &self.slots[i];
+        slot.ended.then_some(slot.final_agents.as_slice())
     }
 
     pub fn env(&self, i: usize) -> &IntersectionEnv {
@@ -134,6 +172,7 @@ impl IntersectionBatch {
                 None => slot.env.reset_continue(obs)?,
             }
             slot.info = slot.env.info().unwrap_or_else(empty_info);
+            slot.record_agents(false);
             slot.ended = false;
         }
         self.terminated.fill(false);
@@ -147,10 +186,14 @@ impl IntersectionBatch {
     /// stepped. Allocation-free (an error aside).
     pub fn step(&mut self, actions: BatchActions<'_>) -> Result<(), IntersectionEnvError> {
         let n = self.slots.len();
+        let agents = self.agent_count();
         let size = match actions {
             BatchActions::Discrete(a) => {
-                assert_eq!(a.len(), n, "one action per env");
-                1
+                assert!(
+                    n > 0 && a.len().is_multiple_of(n) && (1..=agents).contains(&(a.len() / n)),
+                    "the same number of actions per env, one per agent at most"
+                );
+                a.len() / n
             }
             BatchActions::Continuous { values, .. } => {
                 assert!(
@@ -168,7 +211,9 @@ impl IntersectionBatch {
             .enumerate()
             .for_each(|(i, ((slot, obs), final_obs))| {
                 let result = match actions {
-                    BatchActions::Discrete(a) => slot.env.step(a[i], obs),
+                    BatchActions::Discrete(a) => {
+                        slot.env.step_agents(&a[i * size..(i + 1) * size], obs)
+                    }
                     BatchActions::Continuous { values, float32 } => {
                         let row = &values[i * size..(i + 1) * size];
                         slot.env.step_continuous(row, float32, obs)
@@ -180,13 +225,16 @@ impl IntersectionBatch {
                     Ok(step) if step.terminated || step.truncated => {
                         final_obs.copy_from_slice(obs);
                         slot.final_info = step;
+                        slot.record_agents(true);
                         slot.ended = true;
                         let reset = slot.env.reset_continue(obs);
                         slot.info = slot.env.info().unwrap_or_else(empty_info);
+                        slot.record_agents(false);
                         reset.err()
                     }
                     Ok(step) => {
                         slot.info = step;
+                        slot.record_agents(false);
                         None
                     }
                 };

@@ -31,6 +31,9 @@ pub const MAX_SIMULATION_FREQUENCY_HZ: u32 = 1000;
 pub const MAX_OBSERVED_VEHICLES: usize = crate::episode::MAX_OBSERVED_VEHICLES;
 pub const MAX_FEATURES: usize = 64;
 pub const MAX_TARGET_SPEEDS: usize = 64;
+/// Largest accepted `controlled_vehicles` (agent k starts on approach k mod 4, so beyond 4
+/// agents share approaches).
+pub const MAX_CONTROLLED_VEHICLES: u32 = 16;
 
 /// `config["action"]`: highway-env's action type and its keyword arguments (the keys of
 /// every type side by side; each type reads its own). intersection-v0: `DiscreteMetaAction`.
@@ -38,7 +41,7 @@ pub const MAX_TARGET_SPEEDS: usize = 64;
 #[serde(default, deny_unknown_fields)]
 pub struct IntersectionActionConfig {
     /// `"type"`: `DiscreteMetaAction`, `ContinuousAction` or `DiscreteAction` (the last two
-    /// with `dynamical: False`, on a plain commanded `Vehicle`).
+    /// on a plain commanded `Vehicle`, or with `dynamical` on a `BicycleVehicle`).
     #[serde(rename = "type")]
     pub kind: ActionKind,
     /// Meta-actions: LANE_LEFT / LANE_RIGHT; continuous: the steering axis.
@@ -60,6 +63,10 @@ pub struct IntersectionActionConfig {
     pub clip: bool,
     /// `DiscreteAction`: values per axis. 3.
     pub actions_per_axis: usize,
+    /// Continuous types: the controlled vehicles are highway-env's dynamical
+    /// `BicycleVehicle` (tyre slip, RK4) instead of the kinematic `Vehicle`.
+    /// intersection-v0: false; intersection-v1: true.
+    pub dynamical: bool,
 }
 
 impl Default for IntersectionActionConfig {
@@ -75,6 +82,7 @@ impl Default for IntersectionActionConfig {
             speed_range_mps: None,
             clip: true,
             actions_per_axis: DEFAULT_ACTIONS_PER_AXIS,
+            dynamical: false,
         }
     }
 }
@@ -268,6 +276,9 @@ pub struct IntersectionConfig {
     pub offroad_terminal: bool,
     /// intersection-v2's connected-lane neighbour search. false.
     pub neighbour_vehicles_connected_lanes: bool,
+    /// Number of controlled vehicles (agents): agent k starts on `o{k mod 4} → ir{k mod 4}`
+    /// with its own action, observation and reward. 1; the multi-agent intersections: 2.
+    pub controlled_vehicles: u32,
     pub action: IntersectionActionConfig,
     pub observation: IntersectionObservationConfig,
     /// highway-env bug switches. Default: all on ([`Quirks::highway_env_1_12`]). In a
@@ -293,6 +304,7 @@ impl Default for IntersectionConfig {
             normalize_reward: false,
             offroad_terminal: false,
             neighbour_vehicles_connected_lanes: false,
+            controlled_vehicles: 1,
             action: IntersectionActionConfig::default(),
             observation: IntersectionObservationConfig::default(),
             quirks: Quirks::highway_env_1_12(),
@@ -351,6 +363,13 @@ impl IntersectionConfig {
                 "initial_vehicle_count",
                 format!("at most {MAX_INITIAL_VEHICLE_COUNT}"),
                 self.initial_vehicle_count,
+            ));
+        }
+        if !(1..=MAX_CONTROLLED_VEHICLES).contains(&self.controlled_vehicles) {
+            return Err(config_error(
+                "controlled_vehicles",
+                format!("1 to {MAX_CONTROLLED_VEHICLES}"),
+                self.controlled_vehicles,
             ));
         }
         if !(0.0..=1.0).contains(&self.spawn_probability) {

@@ -84,8 +84,8 @@ use crate::vehicle::{LowLevelAction, Vehicle, VehicleKind, VehicleParams};
 use crate::world::{is_leaving, SimClock, World};
 use observer::Observer;
 use spawning::{
-    finite_or_zero, remove_near_ego, reserve_world, spawn_vehicle, SpawnArgs, Traffic, OUTER_NODES,
-    PREALLOCATED_ROUTES,
+    finite_or_zero, remove_near_ego, reserve_world, spawn_vehicle, SpawnArgs, Traffic, ENTRY_NODES,
+    OUTER_NODES, PREALLOCATED_ROUTES,
 };
 use std::path::Path;
 
@@ -110,6 +110,26 @@ pub struct IntersectionStepInfo {
     pub time_s: f64,
 }
 
+/// One controlled vehicle's share of a step: highway-env's `_agent_rewards`,
+/// `_agent_reward` and `_agent_is_terminal` of that vehicle (`info["agents_rewards"][k]`,
+/// `info["agents_terminated"][k]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AgentStepInfo {
+    /// `_agent_reward(vehicle)`.
+    pub reward: f64,
+    /// `_agent_is_terminal(vehicle)`: crashed or arrived.
+    pub terminated: bool,
+    pub speed_mps: f64,
+    pub crashed: bool,
+    pub arrived: bool,
+    pub on_road: bool,
+    /// `_agent_rewards(vehicle)`.
+    pub collision_reward: f64,
+    pub high_speed_reward: f64,
+    pub arrived_reward: f64,
+    pub on_road_reward: f64,
+}
+
 /// Why a call on the environment was refused.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
 pub enum IntersectionEnvError {
@@ -118,6 +138,9 @@ pub enum IntersectionEnvError {
     /// The action, and the number of actions.
     #[error("action {0} is out of range: expected 0..{1}")]
     BadAction(u32, usize),
+    /// Actions given, and the number of controlled vehicles.
+    #[error("{got} actions for {expected} controlled vehicles: expected 1 to {expected}")]
+    BadAgentCount { got: usize, expected: usize },
     #[error("observation buffer has length {got}, expected {expected}")]
     BadBuffer { got: usize, expected: usize },
     #[error("cannot re-create the recorded episode: {0}")]
@@ -181,7 +204,13 @@ pub struct IntersectionEnv {
     traffic: Traffic,
     removed: Vec<u32>,
     removed_vehicles: Vec<Vehicle>,
-    ego_id: u32,
+    /// The controlled vehicles' ids, in agent order (highway-env's `controlled_vehicles`;
+    /// the first is `env.vehicle`).
+    controlled: Vec<u32>,
+    /// One decision's inputs, one per controlled vehicle (reused).
+    inputs: Vec<EgoInput>,
+    /// One decision's meta-actions with their vehicles' indices (reused).
+    commands: Vec<(usize, MetaAction)>,
     running: bool,
 }
 
@@ -208,7 +237,9 @@ impl IntersectionEnv {
             traffic,
             removed: Vec::with_capacity(PREALLOCATED_ROUTES),
             removed_vehicles: Vec::with_capacity(PREALLOCATED_ROUTES),
-            ego_id: 0,
+            controlled: Vec::with_capacity(MAX_CONTROLLED_VEHICLES as usize),
+            inputs: Vec::with_capacity(MAX_CONTROLLED_VEHICLES as usize),
+            commands: Vec::with_capacity(MAX_CONTROLLED_VEHICLES as usize),
             running: false,
         })
     }
@@ -241,9 +272,23 @@ impl IntersectionEnv {
         self.observer.shape().to_vec()
     }
 
-    /// Length of the observation buffer: rows × features. 105 by default.
+    /// Length of one controlled vehicle's observation: rows × features. 105 by default.
     pub fn obs_dim(&self) -> usize {
         self.observer.len()
+    }
+
+    /// Number of controlled vehicles (agents) of the current episode's config: 1 by
+    /// default, `controlled_vehicles` in general.
+    pub fn agent_count(&self) -> usize {
+        self.episode.controlled_vehicles as usize
+    }
+
+    /// Length of the observation buffer of `reset` and `step`: one [`obs_dim`] block per
+    /// agent, in agent order.
+    ///
+    /// [`obs_dim`]: IntersectionEnv::obs_dim
+    pub fn obs_buffer_len(&self) -> usize {
+        self.observer.len() * self.agent_count()
     }
 
     /// Number of discrete actions of the current episode: 3 (SLOWER, IDLE, FASTER) by
@@ -284,9 +329,16 @@ impl IntersectionEnv {
         &self.world
     }
 
-    /// The ego, once an episode has started.
+    /// The ego (the first controlled vehicle), once an episode has started.
     pub fn ego(&self) -> Option<&Vehicle> {
-        self.world.vehicle(self.ego_id)
+        self.controlled
+            .first()
+            .and_then(|&id| self.world.vehicle(id))
+    }
+
+    /// The controlled vehicles' ids, in agent order.
+    pub fn controlled_ids(&self) -> &[u32] {
+        &self.controlled
     }
 
     /// Whether an episode is running (reset done, not terminated or truncated).
@@ -344,7 +396,10 @@ impl IntersectionEnv {
         seed: u128,
         obs: &mut [f32],
     ) -> Result<(), IntersectionEnvError> {
-        Self::check_buffer(obs, self.cfg.observation_len())?;
+        Self::check_buffer(
+            obs,
+            self.cfg.observation_len() * self.cfg.controlled_vehicles as usize,
+        )?;
         self.rng = Generator::from_seed_sequence(&SeedSequence::new(seed));
         self.reset_continue(obs)
     }
@@ -352,7 +407,10 @@ impl IntersectionEnv {
     /// Start an episode without reseeding: highway-env's `reset()` after an earlier seeded
     /// one, the generator going on where the last episode left it (seed 0 before any).
     pub fn reset_continue(&mut self, obs: &mut [f32]) -> Result<(), IntersectionEnvError> {
-        Self::check_buffer(obs, self.cfg.observation_len())?;
+        Self::check_buffer(
+            obs,
+            self.cfg.observation_len() * self.cfg.controlled_vehicles as usize,
+        )?;
         // reset_inner borrows self mutably: draw from a copy of the (small, plain) state.
         let mut rng = self.rng.clone();
         self.reset_inner(&mut rng, obs);
@@ -369,7 +427,10 @@ impl IntersectionEnv {
         draws: &mut dyn IntersectionDraws,
         obs: &mut [f32],
     ) -> Result<(), IntersectionEnvError> {
-        Self::check_buffer(obs, self.cfg.observation_len())?;
+        Self::check_buffer(
+            obs,
+            self.cfg.observation_len() * self.cfg.controlled_vehicles as usize,
+        )?;
         self.reset_inner(draws, obs);
         Ok(())
     }
@@ -425,12 +486,23 @@ impl IntersectionEnv {
         };
         spawn_vehicle(&mut self.world, &mut self.traffic, draws, challenger);
 
+        self.controlled.clear();
+        for agent in 0..self.episode.controlled_vehicles {
+            self.spawn_controlled(agent, draws);
+        }
+    }
+
+    /// Controlled vehicle `agent` of `_make_vehicles` (spec §6.3 step 4–5): on
+    /// `o{agent mod 4} → ir{agent mod 4}`, its destination drawn when the config has none,
+    /// appended, then the traffic within 20 m of it removed.
+    fn spawn_controlled(&mut self, agent: u32, draws: &mut dyn IntersectionDraws) {
+        let arm = (agent % 4) as usize;
         let destination_arm = match self.episode.destination.as_deref() {
             Some(d) if !d.is_empty() => d.strip_prefix('o').and_then(|a| a.parse::<u8>().ok()),
             _ => Some(draws.integer_in(1, 4).clamp(1, 3) as u8),
         };
         let network = &self.world.network;
-        let Some(lane_index) = network.lane_index("o0", "ir0", 0) else {
+        let Some(lane_index) = network.lane_index(OUTER_NODES[arm], ENTRY_NODES[arm], 0) else {
             return;
         };
         let lane = network.lane(lane_index);
@@ -440,27 +512,26 @@ impl IntersectionEnv {
         let ego_id = self.traffic.next_id;
         let position = lane.position(s, 0.0);
         let heading = lane.heading_at(EGO_LONGITUDINAL_M);
+        let speed = lane.speed_limit_mps;
+        let params = VehicleParams::HIGHWAY_ENV;
         let mut ego = match self.controls {
             EgoControls::Meta(_) => Vehicle::ego(
                 ego_id,
                 network,
                 position,
                 heading,
-                lane.speed_limit_mps,
+                speed,
                 None,
                 &self.episode.action.target_speeds_mps,
-                VehicleParams::HIGHWAY_ENV,
+                params,
             ),
-            // A plain `Vehicle` has no `plan_route_to`: highway-env's AttributeError leaves
-            // it without a route (the destination was drawn all the same).
-            _ => Vehicle::commanded(
-                ego_id,
-                network,
-                position,
-                heading,
-                lane.speed_limit_mps,
-                VehicleParams::HIGHWAY_ENV,
-            ),
+            // `BicycleVehicle` and the plain `Vehicle` have no `plan_route_to`: highway-env's
+            // AttributeError leaves them without a route (the destination was drawn all the
+            // same).
+            _ if self.episode.action.dynamical => {
+                Vehicle::bicycle(ego_id, network, position, heading, speed, params)
+            }
+            _ => Vehicle::commanded(ego_id, network, position, heading, speed, params),
         };
         if let Some(dest) = destination_arm
             .filter(|_| ego.kind == VehicleKind::Mdp)
@@ -471,7 +542,7 @@ impl IntersectionEnv {
             self.traffic.plan_route(&mut ego, network, dest);
         }
         self.traffic.next_id = self.traffic.next_id.saturating_add(1);
-        self.ego_id = ego_id;
+        self.controlled.push(ego_id);
         self.world.vehicles.push(ego);
         self.removed_vehicles.clear();
         remove_near_ego(&mut self.world.vehicles, ego_id, &mut self.removed_vehicles);
@@ -499,7 +570,10 @@ impl IntersectionEnv {
         let cfg = IntersectionConfig::from_recording(&file.config, self.cfg.quirks);
         cfg.validate()
             .map_err(|e| recording_err(&format!("config.{e}")))?;
-        Self::check_buffer(obs, cfg.observation_len())?;
+        Self::check_buffer(
+            obs,
+            cfg.observation_len() * cfg.controlled_vehicles as usize,
+        )?;
         let world = initial_world(file, path, self.cfg.quirks).map_err(|e| recording_err(&e))?;
         self.running = false;
         self.clear_world();
@@ -512,7 +586,8 @@ impl IntersectionEnv {
         self.world = world;
         reserve_world(&mut self.world);
         self.removed.clear();
-        self.ego_id = file.initial_state.ego_id;
+        self.controlled.clear();
+        self.controlled.push(file.initial_state.ego_id);
         self.traffic.next_id = self
             .world
             .vehicles
@@ -528,49 +603,74 @@ impl IntersectionEnv {
         Ok(())
     }
 
-    /// Write the ego's observation into `obs` (its length was checked).
+    /// Write each controlled vehicle's observation into its block of `obs` (its length was
+    /// checked), in agent order.
     fn write_observation(&mut self, obs: &mut [f32]) {
-        let Some(ego) = self.world.index_of(self.ego_id) else {
-            obs.fill(0.0);
-            return;
-        };
-        self.observer.observe(&self.world, ego, obs);
+        let len = self.observer.len();
+        for (k, block) in obs.chunks_exact_mut(len.max(1)).enumerate() {
+            match self
+                .controlled
+                .get(k)
+                .and_then(|&id| self.world.index_of(id))
+            {
+                Some(i) => self.observer.observe(&self.world, i, block),
+                None => block.fill(0.0),
+            }
+        }
     }
 
     /// Play discrete `action` for one decision (see the module docs): a meta-action index
     /// (`DiscreteMetaAction`) or an index into `DiscreteAction`'s grid. Writes the
     /// observation of the state after it into `obs` and returns highway-env's reward, flags
-    /// and info.
+    /// and info. With several controlled vehicles use [`IntersectionEnv::step_agents`].
     pub fn step(
         &mut self,
         action: u32,
         obs: &mut [f32],
     ) -> Result<IntersectionStepInfo, IntersectionEnvError> {
-        let input = match &self.controls {
-            EgoControls::Meta(actions) => EgoInput::Meta(
-                *actions
-                    .get(action as usize)
-                    .ok_or(IntersectionEnvError::BadAction(action, actions.len()))?,
-            ),
-            EgoControls::Discrete(commands) => EgoInput::Command(
-                *commands
-                    .get(action as usize)
-                    .ok_or(IntersectionEnvError::BadAction(action, commands.len()))?,
-                None,
-            ),
-            EgoControls::Continuous(_) => {
-                return Err(IntersectionEnvError::WrongActionType(
-                    "ContinuousAction",
-                    "call step_continuous",
-                ))
-            }
-        };
-        self.step_with(input, obs)
+        self.step_agents(std::slice::from_ref(&action), obs)
+    }
+
+    /// Play one discrete action per controlled vehicle (`MultiAgentAction` over
+    /// `DiscreteMetaAction` or `DiscreteAction`), in agent order; `obs` gets one observation
+    /// block per agent. Fewer actions than vehicles act for the first ones only (see
+    /// `check_agent_count`).
+    pub fn step_agents(
+        &mut self,
+        actions: &[u32],
+        obs: &mut [f32],
+    ) -> Result<IntersectionStepInfo, IntersectionEnvError> {
+        self.check_agent_count(actions.len())?;
+        self.inputs.clear();
+        for &action in actions {
+            let input = match &self.controls {
+                EgoControls::Meta(metas) => EgoInput::Meta(
+                    *metas
+                        .get(action as usize)
+                        .ok_or(IntersectionEnvError::BadAction(action, metas.len()))?,
+                ),
+                EgoControls::Discrete(commands) => EgoInput::Command(
+                    *commands
+                        .get(action as usize)
+                        .ok_or(IntersectionEnvError::BadAction(action, commands.len()))?,
+                    None,
+                ),
+                EgoControls::Continuous(_) => {
+                    return Err(IntersectionEnvError::WrongActionType(
+                        "ContinuousAction",
+                        "call step_continuous",
+                    ))
+                }
+            };
+            self.inputs.push(input);
+        }
+        self.step_with(obs)
     }
 
     /// Play a `ContinuousAction` for one decision: `action` has one value per axis
     /// (throttle, then steering). `float32` says the values are numpy float32 (the dtype of
-    /// highway-env's action space), which makes highway-env map them in float32.
+    /// highway-env's action space), which makes highway-env map them in float32. With several
+    /// controlled vehicles, `action` holds each agent's values in turn.
     pub fn step_continuous(
         &mut self,
         action: &[f64],
@@ -583,44 +683,64 @@ impl IntersectionEnv {
                 "call step with an action index",
             ));
         };
-        if action.len() != cfg.size() || !action.iter().all(|x| x.is_finite()) {
+        let size = cfg.size();
+        let agents = self.agent_count();
+        let whole =
+            action.len().is_multiple_of(size) && (1..=agents).contains(&(action.len() / size));
+        if !whole || !action.iter().all(|x| x.is_finite()) {
             return Err(IntersectionEnvError::BadContinuousAction {
                 got: action.to_vec(),
-                expected: cfg.size(),
+                expected: size * agents,
             });
         }
-        let input = EgoInput::Command(cfg.command(action, float32), cfg.speed_range_mps);
-        self.step_with(input, obs)
+        self.inputs.clear();
+        for values in action.chunks_exact(size) {
+            let input = EgoInput::Command(cfg.command(values, float32), cfg.speed_range_mps);
+            self.inputs.push(input);
+        }
+        self.step_with(obs)
     }
 
-    fn step_with(
-        &mut self,
-        input: EgoInput,
-        obs: &mut [f32],
-    ) -> Result<IntersectionStepInfo, IntersectionEnvError> {
+    /// Actions for the first `got` controlled vehicles: at least one, at most one per
+    /// vehicle. Fewer than the vehicles is highway-env's single-agent action type with
+    /// several controlled vehicles: it acts for `env.vehicle` only, the others keep their
+    /// last command (an `MDPVehicle` its target speed and lane).
+    fn check_agent_count(&self, got: usize) -> Result<(), IntersectionEnvError> {
+        let expected = self.agent_count();
+        if got == 0 || got > expected {
+            return Err(IntersectionEnvError::BadAgentCount { got, expected });
+        }
+        Ok(())
+    }
+
+    /// One decision with `self.inputs` (one per controlled vehicle).
+    fn step_with(&mut self, obs: &mut [f32]) -> Result<IntersectionStepInfo, IntersectionEnvError> {
         if !self.running {
             return Err(IntersectionEnvError::NotRunning);
         }
-        Self::check_buffer(obs, self.observer.len())?;
-        let Some(ego) = self.world.index_of(self.ego_id) else {
-            self.running = false;
-            return Err(IntersectionEnvError::NotRunning);
-        };
-        let meta = match input {
-            EgoInput::Meta(meta) => Some(meta),
-            EgoInput::Command(command, speed_range) => {
-                // `ActionType.act` on the decision's first frame only stores the command (and
-                // the speed guard), so storing it before the frames is the same.
-                let v = &mut self.world.vehicles[ego];
-                v.action = command;
-                if let Some([min, max]) = speed_range {
-                    v.params.min_speed_mps = min;
-                    v.params.max_speed_mps = max;
+        Self::check_buffer(obs, self.obs_buffer_len())?;
+        self.commands.clear();
+        for (&id, &input) in self.controlled.iter().zip(&self.inputs) {
+            let Some(i) = self.world.index_of(id) else {
+                self.running = false;
+                return Err(IntersectionEnvError::NotRunning);
+            };
+            match input {
+                EgoInput::Meta(meta) => self.commands.push((i, meta)),
+                EgoInput::Command(command, speed_range) => {
+                    // `ActionType.act` on the decision's first frame only stores the command
+                    // (and the speed guard), so storing it before the frames is the same.
+                    let v = &mut self.world.vehicles[i];
+                    v.action = command;
+                    if let Some([min, max]) = speed_range {
+                        v.params.min_speed_mps = min;
+                        v.params.max_speed_mps = max;
+                    }
                 }
-                None
             }
-        };
-        self.world.policy_step(meta);
+        }
+        self.world
+            .policy_step_commands(&self.commands, |_, _, _| {});
         self.write_observation(obs);
         let Some(info) = self.info() else {
             self.running = false;
@@ -641,28 +761,68 @@ impl IntersectionEnv {
         Ok(info)
     }
 
-    /// highway-env's reward, flags and info of the current state (`None` without an ego):
-    /// what `step` returns, and what highway-env's `reset` reports in its info dict.
-    pub fn info(&self) -> Option<IntersectionStepInfo> {
-        let ego = self.world.vehicle(self.ego_id)?;
+    /// Controlled vehicle `agent`'s reward, termination and reward components in the current
+    /// state (`None` when there is no such agent).
+    pub fn agent_info(&self, agent: usize) -> Option<AgentStepInfo> {
+        let v = self.world.vehicle(*self.controlled.get(agent)?)?;
         let r = highway_env_intersection_reward(
             &self.reward_params,
-            ego,
+            v,
             &self.world.network,
             &self.world.params.quirks,
         );
-        let time_s = self.world.clock.time_s;
-        Some(IntersectionStepInfo {
+        Some(AgentStepInfo {
             reward: r.reward,
-            terminated: r.terminated,
-            truncated: time_s >= self.episode.duration_s,
-            speed_mps: ego.speed,
+            terminated: r.agent_terminated,
+            speed_mps: v.speed,
             crashed: r.crashed,
             arrived: r.arrived,
+            on_road: r.on_road,
             collision_reward: r.components.collision_reward,
             high_speed_reward: r.components.high_speed_reward,
             arrived_reward: r.components.arrived_reward,
             on_road_reward: r.components.on_road_reward,
+        })
+    }
+
+    /// highway-env's reward, flags and info of the current state (`None` without an ego):
+    /// what `step` returns, and what highway-env's `reset` reports in its info dict. With
+    /// several controlled vehicles, as highway-env aggregates them: the reward and each
+    /// `info["rewards"]` component are the agents' mean (Σ from 0, then ÷ n, as Python's
+    /// `sum(...) / len(...)`), speed and crash are the first agent's, and the episode is
+    /// terminated when any agent crashed, all arrived, or (with `offroad_terminal`) the
+    /// first left the road.
+    pub fn info(&self) -> Option<IntersectionStepInfo> {
+        let first = self.agent_info(0)?;
+        let n = self.controlled.len();
+        let (mut reward, mut collision, mut high_speed, mut arrived, mut on_road) =
+            (0.0, 0.0, 0.0, 0.0, 0.0);
+        let (mut any_crashed, mut all_arrived) = (false, true);
+        for k in 0..n {
+            let a = self.agent_info(k)?;
+            reward += a.reward;
+            collision += a.collision_reward;
+            high_speed += a.high_speed_reward;
+            arrived += a.arrived_reward;
+            on_road += a.on_road_reward;
+            any_crashed |= a.crashed;
+            all_arrived &= a.arrived;
+        }
+        let n = n as f64;
+        let time_s = self.world.clock.time_s;
+        Some(IntersectionStepInfo {
+            reward: reward / n,
+            terminated: any_crashed
+                || all_arrived
+                || (self.reward_params.offroad_terminal && !first.on_road),
+            truncated: time_s >= self.episode.duration_s,
+            speed_mps: first.speed_mps,
+            crashed: first.crashed,
+            arrived: first.arrived,
+            collision_reward: collision / n,
+            high_speed_reward: high_speed / n,
+            arrived_reward: arrived / n,
+            on_road_reward: on_road / n,
             time_s,
         })
     }

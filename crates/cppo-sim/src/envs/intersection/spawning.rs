@@ -251,8 +251,9 @@ pub(super) fn spawn_vehicle(
 pub(super) const OUTER_NODES: [&str; 4] = ["o0", "o1", "o2", "o3"];
 pub(super) const ENTRY_NODES: [&str; 4] = ["ir0", "ir1", "ir2", "ir3"];
 
-/// Remove every vehicle closer than [`EGO_CLEARANCE_M`] to `vehicles[ego]`, keeping the
-/// order of the others. highway-env 1.12.1 iterates over a copy of the list
+/// Remove every uncontrolled vehicle closer than [`EGO_CLEARANCE_M`] to the controlled
+/// vehicle `ego_id` (highway-env's `v not in self.controlled_vehicles`), keeping the order of
+/// the others. highway-env 1.12.1 iterates over a copy of the list
 /// (`for v in self.road.vehicles.copy(): ... self.road.vehicles.remove(v)`), so every close
 /// vehicle goes, also one right after another removed one. The removed vehicles are appended
 /// to `removed`.
@@ -267,7 +268,7 @@ pub(super) fn remove_near_ego(
     let mut i = 0;
     while i < vehicles.len() {
         let v = &vehicles[i];
-        if v.id != ego_id && (v.position - ego_position).norm() < EGO_CLEARANCE_M {
+        if !v.is_ego() && (v.position - ego_position).norm() < EGO_CLEARANCE_M {
             removed.push(vehicles.remove(i));
         } else {
             i += 1;
