@@ -36,9 +36,10 @@ class EpisodeComparison:
     seed: int
     steps: int = 0
     differences: list[str] = field(default_factory=list)
-    # highway-env against itself with every initial position scaled by 1 + 1e-12, up to the
-    # step that differed: the largest distance between the same vehicle's positions in the two
-    # runs (m; infinite when their vehicles differ), measured only on a difference.
+    # highway-env against itself with every initial position, heading and speed scaled by
+    # 1 + 1e-12, up to the step that differed: the largest distance between the same vehicle's
+    # positions in the two runs (m; infinite when their vehicles differ), measured only on a
+    # difference.
     sensitivity: float | None = None
 
     @property
@@ -181,7 +182,9 @@ def random_action(space: gym.Space, rng: np.random.Generator):
 
 def highway_env_sensitivity(config, seed: int, actions: list, env_id: str = "intersection-v0"):
     """The largest distance (m) between the same vehicle in highway-env's episode and in the
-    same episode with every initial position scaled by 1 + 1e-12, over `actions`; infinite
+    same episode with every initial position, heading and speed scaled by 1 + 1e-12 (an
+    error of the size of our rounding, in every state variable: a vehicle creeping to a stop
+    amplifies its heading and speed errors more than its position's), over `actions`; infinite
     when the two runs' vehicle lists differ."""
     base = _make(env_id, config).unwrapped
     perturbed = _make(env_id, config).unwrapped
@@ -189,6 +192,8 @@ def highway_env_sensitivity(config, seed: int, actions: list, env_id: str = "int
     perturbed.reset(seed=seed)
     for v in perturbed.road.vehicles:
         v.position = v.position * (1.0 + SENSITIVITY_PERTURBATION)
+        v.heading = v.heading * (1.0 + SENSITIVITY_PERTURBATION)
+        v.speed = v.speed * (1.0 + SENSITIVITY_PERTURBATION)
     worst = 0.0
     for action in actions:
         base.step(action)

@@ -119,6 +119,11 @@ class IntersectionEnv(gym.Env):
         sums), and each vehicle's reward and termination."""
         rewards = core_info["rewards"]
         agents = core_info["agents"]
+        # Each controlled vehicle's speed, crash and arrival (cppo.pettingzoo's infos).
+        self.agents_state = tuple(
+            {key: agent[key] for key in ("speed", "crashed", "arrived", "on_road")}
+            for agent in agents
+        )
         return {
             "speed": core_info["speed"],
             "crashed": core_info["crashed"],
