@@ -167,6 +167,11 @@ def test_vector_env_plays_the_single_envs_episodes(env_id):
     singles = [gym.make(f"cppo/{env_id}") for _ in range(n)]
     obs_v, _ = vec.reset(seed=40)
     obs_s = [s.reset(seed=40 + i)[0] for i, s in enumerate(singles)]
+    for i, first in enumerate(obs_s):
+        mine = tuple(x[i] for x in obs_v) if isinstance(obs_v, tuple) else (obs_v[i],)
+        theirs = first if isinstance(first, tuple) else (first,)
+        for a, b in zip(mine, theirs):
+            np.testing.assert_array_equal(a, b)
     rng = np.random.default_rng(0)
     ends = 0
     for step in range(40):
@@ -183,7 +188,7 @@ def test_vector_env_plays_the_single_envs_episodes(env_id):
             if done:
                 ends += 1
                 mine = info_v["final_obs"][i]
-                o2, _ = s.reset()
+                s.reset()
             np.testing.assert_array_equal(np.asarray(rew_v[i]), np.asarray(r), f"{step} {i}")
             np.testing.assert_array_equal(np.asarray(term_v[i]), np.asarray(t), f"{step} {i}")
             assert (
