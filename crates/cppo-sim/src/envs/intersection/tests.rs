@@ -631,3 +631,118 @@ fn every_observation_type_has_highway_envs_shape() {
     kin.observation.features.push(Feature::OnRoad);
     assert_eq!(kin.validate().unwrap_err().field, "observation.features");
 }
+
+fn multi_agent(agents: u32) -> (IntersectionEnv, Vec<f32>) {
+    let e = IntersectionEnv::new(IntersectionConfig {
+        controlled_vehicles: agents,
+        ..Default::default()
+    })
+    .unwrap();
+    let obs = vec![0.0; e.obs_buffer_len()];
+    (e, obs)
+}
+
+#[test]
+fn each_controlled_vehicle_starts_on_its_own_approach() {
+    let (mut e, mut obs) = multi_agent(3);
+    assert_eq!(e.agent_count(), 3);
+    assert_eq!(e.obs_buffer_len(), 3 * e.obs_dim());
+    e.reset(4, &mut obs).unwrap();
+    let ids = e.controlled_ids().to_vec();
+    assert_eq!(ids.len(), 3);
+    for (k, id) in ids.iter().enumerate() {
+        let v = e.world().vehicle(*id).unwrap();
+        assert_eq!(v.kind, VehicleKind::Mdp);
+        let lane = e
+            .world()
+            .network
+            .lane_index(OUTER_NODES[k], ENTRY_NODES[k], 0);
+        assert_eq!(Some(v.lane_index), lane, "agent {k}");
+        // `_make_vehicles` cleared the traffic around every one of them.
+        for other in e.world().vehicles.iter().filter(|o| !o.is_ego()) {
+            assert!(dist(other.position, v.position) >= EGO_CLEARANCE_M);
+        }
+    }
+    // Each agent's block is its own view: the first row is the observer itself.
+    let len = e.obs_dim();
+    assert_ne!(obs[..len], obs[len..2 * len]);
+}
+
+#[test]
+fn several_agents_step_together_and_aggregate_as_highway_env() {
+    let (mut e, mut obs) = multi_agent(2);
+    e.reset(9, &mut obs).unwrap();
+    assert_eq!(
+        e.step_agents(&[1, 1, 1], &mut obs),
+        Err(IntersectionEnvError::BadAgentCount {
+            got: 3,
+            expected: 2
+        })
+    );
+    assert!(e.step_agents(&[], &mut obs).is_err());
+    assert_eq!(
+        e.step_agents(&[1, 7], &mut obs),
+        Err(IntersectionEnvError::BadAction(7, 3))
+    );
+    let info = e.step_agents(&[2, 0], &mut obs).unwrap();
+    let a = [e.agent_info(0).unwrap(), e.agent_info(1).unwrap()];
+    assert!(e.agent_info(2).is_none());
+    assert_eq!(info.reward, (0.0 + a[0].reward + a[1].reward) / 2.0);
+    assert_eq!(
+        info.high_speed_reward,
+        (0.0 + a[0].high_speed_reward + a[1].high_speed_reward) / 2.0
+    );
+    assert_eq!(info.speed_mps, a[0].speed_mps);
+    assert_eq!(
+        info.terminated,
+        a[0].crashed || a[1].crashed || (a[0].arrived && a[1].arrived)
+    );
+}
+
+#[test]
+fn a_single_action_moves_only_the_first_controlled_vehicle() {
+    // highway-env's single-agent action type acts on env.vehicle; the others keep their
+    // target speed, as if they had chosen IDLE, and unlike a SLOWER of their own.
+    let (mut a, mut obs_a) = multi_agent(2);
+    let (mut b, mut obs_b) = multi_agent(2);
+    let (mut c, mut obs_c) = multi_agent(2);
+    for (e, obs) in [
+        (&mut a, &mut obs_a),
+        (&mut b, &mut obs_b),
+        (&mut c, &mut obs_c),
+    ] {
+        e.reset(2, obs).unwrap();
+    }
+    a.step_agents(&[0], &mut obs_a).unwrap();
+    b.step_agents(&[0, 1], &mut obs_b).unwrap();
+    c.step_agents(&[0, 0], &mut obs_c).unwrap();
+    assert_eq!(obs_a, obs_b);
+    assert_ne!(obs_a, obs_c);
+}
+
+#[test]
+fn dynamical_actions_drive_a_bicycle() {
+    let mut cfg = continuous_config(ActionKind::ContinuousAction);
+    cfg.action.dynamical = true;
+    let (mut e, _) = env(cfg);
+    let mut obs = vec![0.0; e.obs_buffer_len()];
+    e.reset(5, &mut obs).unwrap();
+    let ego = e.ego().unwrap();
+    assert_eq!(ego.kind, VehicleKind::Bicycle);
+    assert!(!ego.has_route);
+    e.step_continuous(&[0.2, 0.9], false, &mut obs).unwrap();
+    let ego = e.ego().unwrap();
+    assert!(ego.yaw_rate_radps != 0.0 && ego.lateral_speed_mps != 0.0);
+}
+
+#[test]
+fn controlled_vehicles_out_of_range_name_the_field() {
+    for n in [0, MAX_CONTROLLED_VEHICLES + 1] {
+        let err = IntersectionEnv::new(IntersectionConfig {
+            controlled_vehicles: n,
+            ..Default::default()
+        })
+        .unwrap_err();
+        assert_eq!(err.field, "controlled_vehicles");
+    }
+}
