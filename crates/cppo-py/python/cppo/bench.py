@@ -6,8 +6,9 @@ through ``gymnasium.make``'s wrappers) against the same loop in Rust, at N_sv 0,
 ``VectorEnv`` with 16 environments on 1 and 2 threads against the Rust batch; highway-env's
 intersection-v0 scenario from Python against highway-env itself when it is installed, and
 ``cppo/intersection-v0`` per observation and action type beside highway-env with the same
-config (a fixed cycle of actions of the type's space), and its ``gym.make_vec`` of 16 on 1 and
-2 threads. Every loop plays the action cycle ``t mod n_actions`` and resets with consecutive
+config (a fixed cycle of actions of the type's space), its ``gym.make_vec`` of 16 on 1 and
+2 threads, and each other intersection id (``intersection-v1``, ``-v2``,
+``intersection-multi-agent-v0/-v1/-v2``) at its defaults beside highway-env's. Every loop plays the action cycle ``t mod n_actions`` and resets with consecutive
 seeds, as ``cppo bench`` does. Each figure of ours is the best of five runs; machines are shared
 and noisy: compare ratios within one run.
 """
@@ -118,14 +119,33 @@ DROP_IN_CONFIGS: dict[str, dict[str, Any] | None] = {
 }
 
 
-def dropin_rate(env: Any, steps: int) -> float:
-    """Steps per second of an intersection-v0 env (ours or highway-env's) under a fixed cycle
-    of actions of its action space, reset with seeds 0, 1, ... as episodes end."""
-    space = env.action_space
+#: The other intersection ids, each at its defaults against highway-env's (the multi-agent
+#: ones unwrapped: ``MultiAgentWrapper`` only re-reads the info).
+FAMILY_IDS = (
+    "intersection-v1",
+    "intersection-v2",
+    "intersection-multi-agent-v0",
+    "intersection-multi-agent-v1",
+    "intersection-multi-agent-v2",
+)
+
+
+def _action_cycle(space: gym.Space) -> list:
+    """A fixed cycle of actions of ``space`` (a Tuple: every agent the same cycle, shifted)."""
+    if isinstance(space, gym.spaces.Tuple):
+        agents = [_action_cycle(s) for s in space.spaces]
+        n = len(agents[0])
+        return [tuple(c[(t + k) % n] for k, c in enumerate(agents)) for t in range(n)]
     if isinstance(space, gym.spaces.Box):
-        cycle = [np.full(space.shape, v, dtype=space.dtype) for v in (0.5, -0.2, 0.0, 0.3)]
-    else:
-        cycle = list(range(space.n))
+        return [np.full(space.shape, v, dtype=space.dtype) for v in (0.5, -0.2, 0.0, 0.3)]
+    return list(range(space.n))
+
+
+def dropin_rate(env: Any, steps: int) -> float:
+    """Steps per second of an intersection env (ours or highway-env's) under a fixed cycle
+    of actions of its action space, reset with seeds 0, 1, ... as episodes end."""
+    env.reset(seed=0)  # highway-env's multi-agent spaces exist after a reset
+    cycle = _action_cycle(env.action_space)
     seed = 0
     env.reset(seed=seed)
     start = time.perf_counter()
@@ -155,6 +175,33 @@ def dropin_rows(stock_steps: int, highway_steps: int, problem: str | None) -> li
                 vehicles=None,
                 threads=1,
                 via="cppo/intersection-v0",
+                agent_steps_per_s=round(rate),
+                highway_env_steps_per_s=None if he is None else round(he, 1),
+                speedup_over_highway_env=None if he is None else round(rate / he, 1),
+                note=problem,
+            )
+        )
+    return rows
+
+
+def family_rows(stock_steps: int, highway_steps: int, problem: str | None) -> list[dict]:
+    """``cppo/<id>`` against highway-env's ``<id>`` for each of :data:`FAMILY_IDS`."""
+    rows = []
+    for env_id in FAMILY_IDS:
+        ours = gym.make(f"cppo/{env_id}").unwrapped
+        rate = best_of(dropin_rate, ours, stock_steps)
+        he = None
+        if problem is None:
+            import highway_env  # noqa: F401
+
+            theirs = gym.make(env_id, disable_env_checker=True).unwrapped
+            he = dropin_rate(theirs, highway_steps)
+        rows.append(
+            _row(
+                scenario=env_id,
+                vehicles=None,
+                threads=1,
+                via=f"cppo/{env_id}",
                 agent_steps_per_s=round(rate),
                 highway_env_steps_per_s=None if he is None else round(he, 1),
                 speedup_over_highway_env=None if he is None else round(rate / he, 1),
@@ -281,6 +328,7 @@ def run(decisions: int, stock_steps: int, highway_steps: int) -> list[dict[str, 
         )
     )
     rows.extend(dropin_rows(stock_steps, highway_steps, problem))
+    rows.extend(family_rows(stock_steps, highway_steps, problem))
     for threads in (1, 2):
         rate = best_of(dropin_vector_rate, 16, stock_steps, threads)
         rows.append(

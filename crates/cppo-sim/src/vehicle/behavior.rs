@@ -133,8 +133,9 @@ pub fn neighbour_vehicles(
             }
         }
         NeighbourSearch::ConnectedLanes => {
+            let candidates = ConnectedLanes::of(network, lane_index, lane);
             for (k, v) in others.iter() {
-                if let Some(s_v) = connected_lane_s(network, lane_index, lane, v.position) {
+                if let Some(s_v) = candidates.s_of(v.position) {
                     consider(s_v, k);
                 }
             }
@@ -159,55 +160,69 @@ fn may_be_on_lane(lane: &Lane, p: crate::math::Vec2) -> bool {
     }
 }
 
-/// Connected-lanes search for one vehicle: its s on the first lane of [searched lane, next
-/// lanes (same id, else id 0) offset +L, previous lanes offset −L_prev] on which it lies
-/// with the 1 m margin, expressed in the searched lane's frame. The lists are walked in
-/// highway-env's graph order without being materialised.
-fn connected_lane_s(
-    network: &RoadNetwork,
-    index: LaneIndex,
-    lane: &Lane,
-    p: crate::math::Vec2,
-) -> Option<f64> {
-    let on = |l: &Lane| {
-        let (s_v, r_v) = l.local_coordinates(p);
-        l.on_lane_local(s_v, r_v, NEIGHBOUR_LANE_MARGIN_M)
-            .then_some(s_v)
-    };
-    if let Some(s_v) = on(lane) {
-        return Some(s_v);
-    }
-    let pick = |from, to| {
-        let count = network.lanes_count(from, to);
-        if count == 0 {
-            None
-        } else {
-            let id = if (index.id as usize) < count {
-                index.id
+/// Most lanes a connected-lanes search looks at: the lane, its next lanes and its previous
+/// ones (at most 4 + 4 on the intersection; more are ignored).
+const MAX_CONNECTED_LANES: usize = 12;
+
+/// The lanes of a connected-lanes search, each with the offset that expresses its s in the
+/// searched lane's frame: [searched lane (0), next lanes (same id, else id 0; +L), previous
+/// lanes (−L_prev)], in highway-env's graph order. Found once per search, not per vehicle.
+struct ConnectedLanes<'a> {
+    lanes: [Option<(&'a Lane, f64)>; MAX_CONNECTED_LANES],
+}
+
+impl<'a> ConnectedLanes<'a> {
+    fn of(network: &'a RoadNetwork, index: LaneIndex, lane: &'a Lane) -> Self {
+        let mut lanes = [None; MAX_CONNECTED_LANES];
+        let mut n = 0;
+        let mut push = |l: &'a Lane, offset: f64| {
+            if n < MAX_CONNECTED_LANES {
+                lanes[n] = Some((l, offset));
+                n += 1;
+            }
+        };
+        push(lane, 0.0);
+        let pick = |from, to| {
+            let count = network.lanes_count(from, to);
+            if count == 0 {
+                None
             } else {
-                0
-            };
-            network.get_lane(LaneIndex::new(from, to, id))
-        }
-    };
-    for next_to in network.outgoing(index.to) {
-        if let Some(next) = pick(index.to, next_to) {
-            if let Some(s_v) = on(next) {
-                return Some(s_v + lane.length_m);
+                let id = if (index.id as usize) < count {
+                    index.id
+                } else {
+                    0
+                };
+                network.get_lane(LaneIndex::new(from, to, id))
+            }
+        };
+        for next_to in network.outgoing(index.to) {
+            if let Some(next) = pick(index.to, next_to) {
+                push(next, lane.length_m);
             }
         }
-    }
-    for &from in network.from_nodes() {
-        if network.lanes_count(from, index.from) == 0 {
-            continue;
-        }
-        if let Some(prev) = pick(from, index.from) {
-            if let Some(s_v) = on(prev) {
-                return Some(s_v - prev.length_m);
+        for &from in network.from_nodes() {
+            if network.lanes_count(from, index.from) == 0 {
+                continue;
+            }
+            if let Some(prev) = pick(from, index.from) {
+                push(prev, -prev.length_m);
             }
         }
+        ConnectedLanes { lanes }
     }
-    None
+
+    /// A vehicle's s on the first of the lanes on which it lies with the 1 m margin, in the
+    /// searched lane's frame (`None`: on none of them).
+    fn s_of(&self, p: crate::math::Vec2) -> Option<f64> {
+        self.lanes.iter().map_while(|c| *c).find_map(|(l, offset)| {
+            if !may_be_on_lane(l, p) {
+                return None;
+            }
+            let (s_v, r_v) = l.local_coordinates(p);
+            l.on_lane_local(s_v, r_v, NEIGHBOUR_LANE_MARGIN_M)
+                .then_some(s_v + offset)
+        })
+    }
 }
 
 /// IDM desired gap d* = s0 + v·T + v·Δv/(2√(A·b)) (m), with Δv the closing speed: the
