@@ -8,9 +8,10 @@ intersection-v0 scenario from Python against highway-env itself when it is insta
 ``cppo/intersection-v0`` per observation and action type beside highway-env with the same
 config (a fixed cycle of actions of the type's space), its ``gym.make_vec`` of 16 on 1 and
 2 threads, and each other intersection id (``intersection-v1``, ``-v2``,
-``intersection-multi-agent-v0/-v1/-v2``) at its defaults beside highway-env's. Every loop plays the action cycle ``t mod n_actions`` and resets with consecutive
-seeds, as ``cppo bench`` does. Each figure of ours is the best of five runs; machines are shared
-and noisy: compare ratios within one run.
+``intersection-multi-agent-v0/-v1/-v2``) at its defaults beside highway-env's. Every loop
+plays the action cycle ``t mod n_actions`` and resets with consecutive seeds, as ``cppo bench``
+does. Each figure of ours is the best of five runs; machines are shared and noisy: compare
+ratios within one run.
 """
 
 from __future__ import annotations
