@@ -109,20 +109,35 @@ def speed_block(rows: list[dict], when: str) -> str:
     return "\n".join(lines)
 
 
+#: The drop-in rows of the README (the rest are in `python -m cppo.bench`'s output): three
+#: types of intersection-v0, then each other id at its defaults (multi-agent-v1 is v0 in a
+#: wrapper that re-reads the info).
+DROPIN_ROWS = {
+    "intersection-v0 Kinematics": "`intersection-v0`",
+    "intersection-v0 OccupancyGrid": "`intersection-v0`, `OccupancyGrid`",
+    "intersection-v0 ContinuousAction": "`intersection-v0`, `ContinuousAction`",
+    "intersection-v1": "`intersection-v1` (dynamical bicycle)",
+    "intersection-v2": "`intersection-v2`",
+    "intersection-multi-agent-v0": "`intersection-multi-agent-v0` (2 vehicles)",
+    "intersection-multi-agent-v2": "`intersection-multi-agent-v2`",
+}
+
+
 def dropin_block(rows: list[dict], when: str) -> str:
-    """`cppo/intersection-v0` per observation and action type beside highway-env itself."""
+    """`cppo/<id>` beside highway-env's `<id>` with the same config, per id and type."""
     lines = [
-        "| type (`cppo/intersection-v0`, from Python) | ours, steps/s | highway-env 1.12.1 | × |",
+        "| id (`cppo/<id>` from Python; defaults unless said) | ours, steps/s | highway-env | × |",
         "|---|---:|---:|---:|",
     ]
-    for r in rows:
-        if not r["scenario"].startswith("intersection-v0 "):
+    by_scenario = {r["scenario"]: r for r in rows}
+    for scenario, label in DROPIN_ROWS.items():
+        r = by_scenario.get(scenario)
+        if r is None:
             continue
-        kind = r["scenario"].split(" ", 1)[1]
         he = r.get("highway_env_steps_per_s")
         theirs = "not measured" if he is None else _k(he)
         factor = "–" if he is None else f"{r['speedup_over_highway_env']:,.0f}"
-        lines.append(f"| `{kind}` | {_k(r['agent_steps_per_s'])} | {theirs} | {factor} |")
+        lines.append(f"| {label} | {_k(r['agent_steps_per_s'])} | {theirs} | {factor} |")
     lines += ["", f"`python -m cppo.bench`, {when}."]
     return "\n".join(lines)
 

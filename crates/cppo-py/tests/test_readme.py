@@ -76,7 +76,7 @@ def test_replace_blocks_rewrites_only_the_named_blocks():
         readme_figures.replace_blocks(text, {"z": "new"})
 
 
-def test_dropin_block_lists_each_type_beside_highway_env():
+def test_dropin_block_lists_each_id_beside_highway_env():
     rows = [
         {"scenario": "intersection-v0", "via": "python", "agent_steps_per_s": 1},
         {
@@ -86,15 +86,17 @@ def test_dropin_block_lists_each_type_beside_highway_env():
             "speedup_over_highway_env": 1000.0,
         },
         {
-            "scenario": "intersection-v0 LidarObservation",
+            "scenario": "intersection-v1",
             "agent_steps_per_s": 12000,
             "highway_env_steps_per_s": None,
             "speedup_over_highway_env": None,
         },
+        {"scenario": "intersection-v0 LidarObservation", "agent_steps_per_s": 5},
     ]
     block = readme_figures.dropin_block(rows, "commit `abc1234`, 2026-12-22 10:00 UTC")
-    assert "| `OccupancyGrid` | 9.0 k | 9.0 | 1,000 |" in block
-    assert "| `LidarObservation` | 12.0 k | not measured | – |" in block
+    assert "| `intersection-v0`, `OccupancyGrid` | 9.0 k | 9.0 | 1,000 |" in block
+    assert "| `intersection-v1` (dynamical bicycle) | 12.0 k | not measured | – |" in block
+    assert "Lidar" not in block and "| `intersection-v0` |" not in block
     assert "commit `abc1234`" in block
 
 
