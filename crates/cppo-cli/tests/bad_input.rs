@@ -137,6 +137,16 @@ fn flags_out_of_range() {
         &["eval", "--policy", "rule", "--vehicles", "0,25"],
         &["--vehicles", "25"],
     );
+    assert_bad_input(
+        &["eval", "--policy", "rule", "--controlled-vehicles", "2"],
+        &["--controlled-vehicles", "policy directory"],
+    );
+    let policy = policy_copy("multi-agent-range");
+    let policy = policy.to_str().unwrap();
+    assert_bad_input(
+        &["eval", "--policy", policy, "--controlled-vehicles", "2,5"],
+        &["--controlled-vehicles", "1-4", "5"],
+    );
     // Regression: `render --vehicles 99` once drew 99 vehicles where simulate and eval stop.
     assert_bad_input(
         &[
@@ -311,6 +321,10 @@ fn task_config_out_of_range() {
         (
             "[scenario]\nlanes_per_direction = 9\n",
             "scenario.lanes_per_direction",
+        ),
+        (
+            "[scenario]\ncontrolled_vehicles = 5\n",
+            "scenario.controlled_vehicles",
         ),
         ("[traffic]\nvehicles = 99\n", "traffic.vehicles"),
         (
@@ -494,6 +508,13 @@ fn experiment_config_missing_and_inconsistent_values() {
         (
             TINY_RUN.replace("num_envs = 2", "num_envs = 0"),
             vec!["num_envs", "positive"],
+        ),
+        (
+            TINY_RUN
+                .replace("num_envs = 2", "num_envs = 3")
+                .replace("minibatch_size = 64", "minibatch_size = 32")
+                + "\n[task.scenario]\ncontrolled_vehicles = 2\n",
+            vec!["ppo.num_envs", "multiple of scenario.controlled_vehicles"],
         ),
         (
             TINY_RUN.replace("minibatch_size = 64", "minibatch_size = 48"),

@@ -15,6 +15,7 @@ pub mod env;
 pub mod episode_stats;
 pub mod evaluate;
 pub mod export;
+pub mod multi_agent;
 pub mod observation;
 pub mod outcome;
 pub mod record;

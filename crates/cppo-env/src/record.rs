@@ -2,6 +2,7 @@
 
 use crate::driver::Driver;
 use crate::env::{EnvError, TaskEnv, ACTION_NAMES, EGO_ID};
+use crate::multi_agent::{MultiAgentError, MultiAgentTaskEnv};
 use crate::observation::Goal;
 use crate::outcome::Outcome;
 use cppo_sim::math::Vec2;
@@ -144,6 +145,56 @@ pub fn record_episode(
     }
 }
 
+/// Play one episode of `env` (several controlled vehicles) from `seed`, recording every frame:
+/// `act(obs, actions)` chooses every agent's action from their observations (`[agents ×
+/// obs_dim]`). Every agent is marked as an ego; the goal, actions and outcome are agent 0's,
+/// the return the agents' sum.
+pub fn record_multi_agent_episode(
+    env: &mut MultiAgentTaskEnv,
+    act: &mut dyn FnMut(&[f32], &mut [u32]),
+    seed: u64,
+) -> Result<EpisodeRecording, MultiAgentError> {
+    let agents = env.agent_count();
+    let mut obs = vec![0.0; agents * env.obs_dim()];
+    env.reset(seed, &mut obs)?;
+    let ids: Vec<u32> = env.agent_ids().collect();
+    let mark = |mut f: FrameSnapshot| {
+        for v in &mut f.vehicles {
+            v.is_ego = ids.contains(&v.id);
+        }
+        f
+    };
+    let goal = env.goal().expect("an episode has agents");
+    let goal_lane = env.goal_lane_index().expect("an episode has agents");
+    let mut frames = vec![mark(snapshot(&env.world().vehicles, 0.0, 0, None))];
+    let mut step_frames = Vec::new();
+    let mut recorded = Vec::new();
+    let mut actions = vec![0u32; agents];
+    let mut infos = vec![None; agents];
+    let mut ret = 0.0;
+    while env.is_running() {
+        act(&obs, &mut actions);
+        let step = recorded.len();
+        let name = ACTION_NAMES[actions[0] as usize % ACTION_NAMES.len()];
+        env.step_with(&actions, &mut obs, &mut infos, |vehicles, t| {
+            frames.push(mark(snapshot(vehicles, t, step, Some(name))));
+        })?;
+        recorded.push(actions[0]);
+        step_frames.push(frames.len() - 1);
+        ret += infos.iter().flatten().map(|i| i.reward).sum::<f64>();
+    }
+    Ok(EpisodeRecording {
+        seed,
+        goal,
+        goal_lane,
+        frames,
+        step_frames,
+        actions: recorded,
+        outcome: env.outcome(0).unwrap_or(Outcome::Timeout),
+        episode_return: ret,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -167,5 +218,17 @@ mod tests {
         let decision_s = 1.0 / f64::from(env.config().simulation.policy_frequency_hz);
         assert!((rec.frames[frames_per_step].time_s - decision_s).abs() < 1e-9);
         assert!(rec.frame_at_step(1).unwrap().ego().is_some());
+    }
+
+    #[test]
+    fn a_multi_agent_recording_marks_every_agent() {
+        let mut env = MultiAgentTaskEnv::new(TaskConfig::default(), 3).unwrap();
+        let rec = record_multi_agent_episode(&mut env, &mut |_, a| a.fill(3), 5).unwrap();
+        assert_eq!(
+            rec.frames[0].vehicles.iter().filter(|v| v.is_ego).count(),
+            3
+        );
+        assert_eq!(rec.step_frames.len(), rec.actions.len());
+        assert!(!env.is_running());
     }
 }

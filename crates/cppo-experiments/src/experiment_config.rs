@@ -228,6 +228,17 @@ impl ExperimentConfig {
         }
         self.task.validate().map_err(|e| format!("task: {e}"))?;
         self.ppo.validate().map_err(|e| format!("ppo: {e}"))?;
+        let agents = self.task.scenario.controlled_vehicles;
+        if agents > 1 && !self.ppo.num_envs.is_multiple_of(agents) {
+            // Each row of the batch is one agent of a multi-agent world.
+            return Err(bad(
+                "ppo.num_envs",
+                format!(
+                    "a multiple of scenario.controlled_vehicles ({agents}), got {}",
+                    self.ppo.num_envs
+                ),
+            ));
+        }
         self.curriculum.validate()?;
         let v = &self.validation;
         if v.every_updates > 0 {

@@ -31,6 +31,8 @@ pub mod evaluation;
 pub mod experiment_config;
 pub mod figures;
 pub mod method;
+pub mod multi_agent_evaluation;
+pub mod multi_agent_vec_env;
 pub mod paper;
 pub mod policy_selection;
 pub mod report;

@@ -9,7 +9,11 @@
 //!   and actions of every slot; an episode is a pure function of its seed and actions).
 //! * `groups`: the batch's [`BatchGroup`]s, so the trainer runs each group's rollout on one
 //!   thread.
+//! * With `scenario.controlled_vehicles` K > 1 the rows are the agents of `num_envs / K`
+//!   multi-agent worlds ([`crate::multi_agent_vec_env`]), stepped as a whole, without a
+//!   saved state (a resumed run starts new episodes).
 
+use crate::multi_agent_vec_env::MultiAgentBatch;
 use cppo_env::batched::{BatchGroup, BatchState, BatchedEnv, EpisodeStats as BatchEpisodeStats};
 use cppo_env::config::{ConfigError, CountRange, TaskConfig};
 use cppo_env::env::{ACTION_NAMES, NUM_ACTIONS};
@@ -28,9 +32,15 @@ pub const OUTCOME_INFO_INDEX: usize = 0;
 /// Index of N_sv among [`EPISODE_INFO`].
 pub const N_SV_INFO_INDEX: usize = 2;
 
+/// The rows: copies of the single-agent task, or the agents of multi-agent worlds.
+enum Rows {
+    Single(BatchedEnv),
+    Multi(MultiAgentBatch),
+}
+
 /// `num_envs` copies of the CPPO task for the PPO trainer.
 pub struct TaskVecEnv {
-    batch: BatchedEnv,
+    rows: Rows,
     config: TaskConfig,
     description: EnvDescription,
 }
@@ -38,11 +48,16 @@ pub struct TaskVecEnv {
 impl TaskVecEnv {
     /// `num_envs` copies of the task `config` (validated).
     pub fn new(config: &TaskConfig, num_envs: usize) -> Result<TaskVecEnv, ConfigError> {
-        let batch = BatchedEnv::new(config, num_envs)?;
-        let spec = batch.env(0).observation_spec();
+        let agents = config.scenario.controlled_vehicles;
+        let rows = if agents > 1 {
+            Rows::Multi(MultiAgentBatch::new(config, num_envs, agents)?)
+        } else {
+            Rows::Single(BatchedEnv::new(config, num_envs)?)
+        };
+        let spec = cppo_env::env::TaskEnv::new(config.clone())?.observation_spec();
         let description = EnvDescription {
             name: TASK_NAME.to_string(),
-            obs_shape: vec![batch.obs_dim()],
+            obs_shape: vec![spec.dim],
             action_names: ACTION_NAMES.iter().map(|s| s.to_string()).collect(),
             episode_info: EPISODE_INFO.iter().map(|s| s.to_string()).collect(),
             outcome: Some(OutcomeField {
@@ -55,7 +70,7 @@ impl TaskVecEnv {
             }),
         };
         Ok(TaskVecEnv {
-            batch,
+            rows,
             config: config.clone(),
             description,
         })
@@ -70,12 +85,10 @@ impl TaskVecEnv {
     /// curriculum's level); `None`: the task's `traffic.vehicles`. [`TaskVecEnv::task_config`]
     /// keeps the task as configured.
     pub fn set_vehicle_range(&mut self, range: Option<CountRange>) {
-        self.batch.set_vehicle_range(range);
-    }
-
-    /// The underlying batch.
-    pub fn batch(&self) -> &BatchedEnv {
-        &self.batch
+        match &mut self.rows {
+            Rows::Single(b) => b.set_vehicle_range(range),
+            Rows::Multi(m) => m.set_vehicle_range(range),
+        }
     }
 }
 
@@ -85,11 +98,17 @@ impl VecEnv for TaskVecEnv {
     }
 
     fn num_envs(&self) -> usize {
-        self.batch.num_envs()
+        match &self.rows {
+            Rows::Single(b) => b.num_envs(),
+            Rows::Multi(m) => m.num_envs(),
+        }
     }
 
     fn obs_dim(&self) -> usize {
-        self.batch.obs_dim()
+        match &self.rows {
+            Rows::Single(b) => b.obs_dim(),
+            Rows::Multi(m) => m.obs_dim(),
+        }
     }
 
     fn num_actions(&self) -> usize {
@@ -101,24 +120,32 @@ impl VecEnv for TaskVecEnv {
     }
 
     fn reset(&mut self, seed: u64, obs: &mut [f32]) -> Result<(), EnvError> {
-        if obs.len() != self.batch.obs.len() {
+        let batch = match &mut self.rows {
+            Rows::Single(b) => b,
+            Rows::Multi(m) => return m.reset(seed, obs),
+        };
+        if obs.len() != batch.obs.len() {
             return Err(EnvError::new(format!(
                 "observation buffer has length {}, expected {}",
                 obs.len(),
-                self.batch.obs.len()
+                batch.obs.len()
             )));
         }
-        self.batch.reset(seed);
-        obs.copy_from_slice(&self.batch.obs);
+        batch.reset(seed);
+        obs.copy_from_slice(&batch.obs);
         Ok(())
     }
 
     fn step(&mut self, actions: &[u32], out: &mut StepBuffers) -> Result<(), EnvError> {
+        let batch = match &mut self.rows {
+            Rows::Single(b) => b,
+            Rows::Multi(m) => return m.step(actions, out),
+        };
         out.clear_episodes();
-        self.batch
+        batch
             .step(actions)
             .map_err(|e| EnvError::new(e.to_string()))?;
-        let b = &self.batch;
+        let b = &*batch;
         let rows = StepRows {
             obs_dim: b.obs_dim(),
             obs: &b.obs,
@@ -133,8 +160,10 @@ impl VecEnv for TaskVecEnv {
     }
 
     fn groups(&mut self, group_envs: usize) -> Option<Vec<Box<dyn EnvGroup + Send + '_>>> {
-        let groups = self
-            .batch
+        let Rows::Single(batch) = &mut self.rows else {
+            return None;
+        };
+        let groups = batch
             .groups_mut(group_envs)
             .into_iter()
             .map(|group| Box::new(TaskEnvGroup { group }) as Box<dyn EnvGroup + Send + '_>)
@@ -143,13 +172,21 @@ impl VecEnv for TaskVecEnv {
     }
 
     fn save_state(&self) -> Option<Vec<u8>> {
-        serde_json::to_vec(&self.batch.save_state()).ok()
+        match &self.rows {
+            Rows::Single(b) => serde_json::to_vec(&b.save_state()).ok(),
+            Rows::Multi(_) => None,
+        }
     }
 
     fn restore_state(&mut self, state: &[u8]) -> Result<(), EnvError> {
+        let Rows::Single(batch) = &mut self.rows else {
+            return Err(EnvError::new(
+                "a multi-agent run has no saved environment state",
+            ));
+        };
         let state: BatchState = serde_json::from_slice(state)
             .map_err(|e| EnvError::new(format!("saved environment state is not valid: {e}")))?;
-        self.batch.restore_state(&state).map_err(EnvError::new)
+        batch.restore_state(&state).map_err(EnvError::new)
     }
 }
 

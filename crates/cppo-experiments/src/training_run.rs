@@ -11,6 +11,7 @@ use crate::curriculum::{PromotionWindow, StageConfig};
 use crate::error::ExperimentError;
 use crate::evaluation::POLICY_TASK_FILE;
 use crate::experiment_config::ExperimentConfig;
+use crate::multi_agent_evaluation::{evaluate_multi_agent, MultiAgentCell};
 use crate::policy_selection::{self, ShipPolicy, BEST_POLICY_DIR};
 use crate::run_dir::{
     read_run_state, recover_checkpoint, save_run_checkpoint, truncate_csv, CsvRows,
@@ -346,6 +347,10 @@ fn validate(
     state: &RunState,
 ) -> Result<ValidationPoint, ExperimentError> {
     let v = &cfg.validation;
+    let agents = cfg.task.scenario.controlled_vehicles;
+    if agents > 1 {
+        return validate_multi_agent(cfg, trainer, state, agents);
+    }
     let policy = Policy::from_trainer(trainer);
     let rep = evaluate_policy(
         &policy,
@@ -367,6 +372,44 @@ fn validate(
         timeout: mean(|r| r.timeout),
         offroad: mean(|r| r.offroad),
         success_by_n_sv: rep.rows.iter().map(|r| r.success).collect(),
+        wall_train_s: state.wall_train_s,
+    })
+}
+
+/// Validation of a multi-agent run: the policy drives all `agents` vehicles; its success is
+/// the share of episodes in which every vehicle arrives (what the run is for), the other rates
+/// are the agents'.
+fn validate_multi_agent(
+    cfg: &ExperimentConfig,
+    trainer: &Trainer,
+    state: &RunState,
+    agents: usize,
+) -> Result<ValidationPoint, ExperimentError> {
+    let v = &cfg.validation;
+    let mut policy = Policy::from_trainer(trainer);
+    let rep = evaluate_multi_agent(
+        &mut policy,
+        &cfg.task,
+        &[agents],
+        &v.vehicles,
+        v.episodes,
+        v.seed,
+    )
+    .map_err(|e| ExperimentError::config(EXPERIMENT_FILE, e.to_string()))?;
+    let n = rep.cells.len().max(1) as f64;
+    let agent_pct =
+        |c: &MultiAgentCell, k: usize| 100.0 * k as f64 / (c.episodes * c.agents).max(1) as f64;
+    let mean = |f: &dyn Fn(&MultiAgentCell) -> f64| rep.cells.iter().map(f).sum::<f64>() / n;
+    Ok(ValidationPoint {
+        update: state.updates,
+        global_step: trainer.counters().global_step,
+        episodes_total: state.episodes_total,
+        stage: state.stage,
+        success: mean(&|c| c.all_arrived_pct),
+        collision: mean(&|c| agent_pct(c, c.agent_collision)),
+        timeout: mean(&|c| agent_pct(c, c.agent_timeout)),
+        offroad: mean(&|c| agent_pct(c, c.agent_offroad)),
+        success_by_n_sv: rep.cells.iter().map(|c| c.all_arrived_pct).collect(),
         wall_train_s: state.wall_train_s,
     })
 }

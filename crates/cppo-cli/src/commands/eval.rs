@@ -1,5 +1,6 @@
 //! `cppo eval`: outcome rates of a saved policy, the rule-based driver or random actions at
-//! each number of surrounding vehicles, with 95 % Wilson intervals and the mean time to goal.
+//! each number of surrounding vehicles, with 95 % Wilson intervals and the mean time to goal;
+//! with `--controlled-vehicles`, a policy driving several vehicles at once.
 
 use crate::commands::train::cli_error;
 use crate::counts::{parse_counts, Counts};
@@ -8,6 +9,7 @@ use crate::task_config::load_task_config;
 use clap::Args as ClapArgs;
 use cppo_env::config::TaskConfig;
 use cppo_experiments::evaluation::{evaluate_driver, policy_task_config, DriverSpec};
+use cppo_experiments::multi_agent_evaluation::evaluate_multi_agent_policy;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -46,6 +48,16 @@ pub struct Args {
     /// index.json.
     #[arg(long, value_name = "DIR")]
     pub export: Option<PathBuf>,
+    /// Let the policy drive this many controlled vehicles at once, one per approach from the
+    /// south (a list or range within 1-4, e.g. 2-4): per-agent outcome rates and the share of
+    /// episodes in which every vehicle arrives.
+    #[arg(
+        long,
+        value_parser = parse_counts,
+        value_name = "K,...|A-B",
+        conflicts_with_all = ["csv", "failures", "export"]
+    )]
+    pub controlled_vehicles: Option<Counts>,
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
@@ -58,6 +70,9 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     };
     let spec = DriverSpec::parse(&args.policy);
     crate::policy_dir::check(&spec)?;
+    if let Some(agents) = &args.controlled_vehicles {
+        return run_multi_agent(&args, &spec, task, &agents.0);
+    }
     if let Some(dir) = &args.export {
         crate::export::prepare_dir(dir)?;
     }
@@ -103,6 +118,63 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             println!();
             print!("{}", report.failures_markdown(&args.policy));
         }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `--controlled-vehicles`: the policy drives every agent.
+fn run_multi_agent(
+    args: &Args,
+    spec: &DriverSpec,
+    task: Option<TaskConfig>,
+    agents: &[u32],
+) -> Result<ExitCode, CliError> {
+    let DriverSpec::Policy(dir) = spec else {
+        return Err(CliError::input(
+            "--controlled-vehicles: expected --policy to be a policy directory",
+        ));
+    };
+    if let Some(&k) = agents.iter().find(|&&k| !(1..=4).contains(&k)) {
+        return Err(CliError::input(format!(
+            "--controlled-vehicles: expected counts in 1-4 (one vehicle per approach), got {k}"
+        )));
+    }
+    let task = match task {
+        Some(t) => t,
+        None => policy_task_config(dir).map_err(cli_error)?,
+    };
+    let agents: Vec<usize> = agents.iter().map(|&k| k as usize).collect();
+    let report = evaluate_multi_agent_policy(
+        dir,
+        &task,
+        &agents,
+        &args.vehicles.0,
+        args.episodes,
+        args.seed,
+    )
+    .map_err(cli_error)?;
+    let json = serde_json::to_string_pretty(&report).expect("the report serialises");
+    if let Some(out) = &args.out {
+        std::fs::create_dir_all(out)
+            .map_err(|e| CliError::input(format!("{}: {e}", out.display())))?;
+        for (name, text) in [
+            ("eval_multi_agent.md", report.to_markdown()),
+            ("eval_multi_agent.json", json.clone()),
+        ] {
+            cppo_io::write_atomic(&out.join(name), text.as_bytes())
+                .map_err(|e| CliError::input(format!("{}: {e}", out.join(name).display())))?;
+        }
+    }
+    if args.json {
+        println!("{json}");
+    } else {
+        println!(
+            "policy {} driving every controlled vehicle, {} episodes per cell, seed {}\n",
+            dir.display(),
+            args.episodes,
+            args.seed
+        );
+        print!("{}", report.to_markdown());
     }
     Ok(ExitCode::SUCCESS)
 }

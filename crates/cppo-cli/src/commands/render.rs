@@ -9,7 +9,8 @@ use clap::Args as ClapArgs;
 use cppo_env::config::{Exit, LaneChoice, TaskConfig};
 use cppo_env::driver::{Driver, RandomDriver, RuleDriver};
 use cppo_env::env::TaskEnv;
-use cppo_env::record::{record_episode, EpisodeRecording};
+use cppo_env::multi_agent::MultiAgentTaskEnv;
+use cppo_env::record::{record_episode, record_multi_agent_episode, EpisodeRecording};
 use cppo_experiments::evaluation::{load_policy, policy_task_config, DriverSpec, PolicyDriver};
 use cppo_render::RenderOptions;
 use std::path::{Path, PathBuf};
@@ -63,6 +64,10 @@ pub struct Args {
     /// highway-env's recordings; `cppo conformance` replays it).
     #[arg(long, value_name = "DIR")]
     pub export: Option<PathBuf>,
+    /// Let the policy drive this many controlled vehicles (1-4), one per approach from the
+    /// south; every one is drawn as an ego.
+    #[arg(long, value_name = "K", conflicts_with = "export")]
+    pub controlled_vehicles: Option<usize>,
 }
 
 /// The timesteps of `--snapshots`.
@@ -155,6 +160,33 @@ pub fn record(
     Ok((env, rec))
 }
 
+/// Record one episode of a policy driving `agents` controlled vehicles; the [`TaskEnv`] is
+/// the task's, for its network.
+fn record_multi_agent(
+    spec: &DriverSpec,
+    cfg: &TaskConfig,
+    agents: usize,
+    vehicles: Option<u32>,
+    seed: u64,
+) -> Result<(TaskEnv, EpisodeRecording), CliError> {
+    let DriverSpec::Policy(dir) = spec else {
+        return Err(CliError::input(
+            "--controlled-vehicles: expected --policy to be a policy directory",
+        ));
+    };
+    let mut env = MultiAgentTaskEnv::new(cfg.clone(), agents)
+        .map_err(|e| CliError::input(format!("--controlled-vehicles: {e}")))?;
+    env.set_vehicle_count(vehicles);
+    let mut policy = load_policy(dir, cfg).map_err(|e| CliError::input(e.to_string()))?;
+    let mut act = |obs: &[f32], actions: &mut [u32]| {
+        policy.greedy_actions(obs, actions.len(), actions);
+    };
+    let rec = record_multi_agent_episode(&mut env, &mut act, seed)
+        .map_err(|e| CliError::runtime(e.to_string()))?;
+    let task_env = TaskEnv::new(cfg.clone()).map_err(|e| CliError::input(e.to_string()))?;
+    Ok((task_env, rec))
+}
+
 /// Write the requested picture of `rec`.
 pub fn write_outputs(
     out: &Path,
@@ -214,7 +246,10 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     if let Some(dir) = &args.export {
         crate::export::prepare_dir(dir)?;
     }
-    let (env, rec) = record(&spec, &cfg, args.vehicles, args.seed)?;
+    let (env, rec) = match args.controlled_vehicles {
+        Some(agents) => record_multi_agent(&spec, &cfg, agents, args.vehicles, args.seed)?,
+        None => record(&spec, &cfg, args.vehicles, args.seed)?,
+    };
     let deco = Decorations {
         trails: args.trails,
         overlay: !args.no_overlay,

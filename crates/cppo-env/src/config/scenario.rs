@@ -9,12 +9,18 @@ use serde::{Deserialize, Serialize};
 pub struct ScenarioConfig {
     /// Lanes per direction on every arm. Default 2 (the paper's bi-lane carriageways).
     pub lanes_per_direction: usize,
+    /// Controlled vehicles, one per approach from the south: 1 (the paper's task) to 4. With
+    /// more than 1, training drives them all with one shared policy
+    /// (`cppo_env::multi_agent`); the single-agent env and its evaluation play agent 0
+    /// alone.
+    pub controlled_vehicles: usize,
 }
 
 impl Default for ScenarioConfig {
     fn default() -> Self {
         ScenarioConfig {
             lanes_per_direction: 2,
+            controlled_vehicles: 1,
         }
     }
 }
@@ -27,6 +33,13 @@ impl ScenarioConfig {
                 "scenario.lanes_per_direction",
                 "an integer in 1..=4",
                 self.lanes_per_direction,
+            ));
+        }
+        if !(1..=4).contains(&self.controlled_vehicles) {
+            return Err(ConfigError::invalid(
+                "scenario.controlled_vehicles",
+                "an integer in 1..=4 (one per approach)",
+                self.controlled_vehicles,
             ));
         }
         Ok(())
