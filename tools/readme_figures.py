@@ -3,8 +3,9 @@
     python tools/readme_figures.py            # measure, then rewrite README.md's figure blocks
     python tools/readme_figures.py --dry-run  # measure and print the blocks only
     python tools/readme_figures.py --reproduction DIR  # reuse `cppo reproduce --out DIR`
-    python tools/readme_figures.py --skip-results      # only the speed and drop-in blocks
+    python tools/readme_figures.py --skip-results --skip-multi-agent  # speed and drop-in only
     python tools/readme_figures.py --skip-speed --skip-results --studies DIR...  # the answer
+    python tools/readme_figures.py --skip-speed --skip-results --multi-agent-run DIR
 
 It measures:
 * speed and drop-in: `python -m cppo.bench` (our steps per second from Python beside highway-env
@@ -15,7 +16,11 @@ It measures:
   shows Table III and the training times;
 * curriculum: with `--studies DIR...` (finished `python -m cppo.study run` directories), where
   a curriculum beats PPO with a fixed ε (`cppo.study.answer`), one line per regime, and
-  `docs/studies/answer.md|json|png` rewritten from the same studies.
+  `docs/studies/answer.md|json|png` rewritten from the same studies;
+* multiagent (unless `--skip-multi-agent`): `cppo train --config configs/cppo_multi_agent.toml`
+  (about 3 minutes; `--multi-agent-run DIR` reuses a finished run), `cppo eval
+  --controlled-vehicles 2-4 --vehicles 0-6` of its shipped policy, and `docs/multi_agent.gif`
+  (`cppo render --controlled-vehicles 2`).
 
 README.md holds each block between `<!-- figures:NAME -->` and `<!-- /figures:NAME -->`; text
 outside the blocks is left as it is. Needs the release binary (`cargo build --release -p
@@ -142,6 +147,64 @@ def dropin_block(rows: list[dict], when: str) -> str:
     return "\n".join(lines)
 
 
+MULTI_AGENT_GIF = REPO / "docs" / "multi_agent.gif"
+
+
+def multi_agent_block(run: Path | None, when: str, write: bool = True) -> str:
+    """The shipped policy of a two-vehicle run: every vehicle arriving, at 2, 3 and 4
+    controlled vehicles and N_sv 0-6, and a GIF of one of its episodes."""
+    with tempfile.TemporaryDirectory() as tmp:
+        if run is None:
+            run = Path(tmp) / "multi_agent"
+            config = REPO / "configs" / "cppo_multi_agent.toml"
+            subprocess.run(
+                [cppo_bin(), "train", "--config", str(config), "--out", str(run), "--quiet"],
+                check=True,
+            )
+        summary = json.loads((run / "summary.json").read_text())
+        policy = run / summary.get("shipped_policy", summary["final_policy"])
+        out = subprocess.run(
+            [cppo_bin(), "eval", "--policy", str(policy), "--controlled-vehicles", "2-4"]
+            + ["--vehicles", "0-6", "--episodes", "200", "--json"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+        if write:
+            subprocess.run(
+                [cppo_bin(), "render", "--policy", str(policy), "--controlled-vehicles", "2"]
+                + ["--vehicles", "4", "--seed", "3", "--out", str(MULTI_AGENT_GIF)],
+                check=True,
+            )
+    return multi_agent_lines(json.loads(out), when)
+
+
+def multi_agent_lines(report: dict, when: str) -> str:
+    cells = {(c["agents"], c["n_sv"]): c for c in report["cells"]}
+    lines = [
+        "| controlled vehicles | every vehicle arrives, N_sv = 0 / 2 / 4 / 6 (%) | "
+        "per-vehicle success, N_sv = 4 (%) |",
+        "|---:|---|---:|",
+    ]
+    for agents in sorted({a for a, _ in cells}):
+        shares = " / ".join(
+            f"{cells[(agents, n)]['all_arrived_pct']:.1f}"
+            for n in (0, 2, 4, 6)
+            if (agents, n) in cells
+        )
+        per_vehicle = cells.get((agents, 4), {}).get("agent_success_pct")
+        per = "–" if per_vehicle is None else f"{per_vehicle:.1f}"
+        lines.append(f"| {agents} | {shares} | {per} |")
+    lines += [
+        "",
+        "![two controlled vehicles, N_sv = 4](docs/multi_agent.gif)",
+        "",
+        "One policy trained with two controlled vehicles (`configs/cppo_multi_agent.toml`), "
+        f"200 held-out episodes per cell (`cppo eval --controlled-vehicles 2-4`), {when}.",
+    ]
+    return "\n".join(lines)
+
+
 def reproduce(out: Path) -> Path:
     subprocess.run([cppo_bin(), "reproduce", "--out", str(out)], check=True)
     return out
@@ -243,6 +306,14 @@ def main(argv: list[str] | None = None) -> int:
         nargs="+",
         help="finished study directories: rewrite the curriculum block and docs/studies/answer.*",
     )
+    parser.add_argument(
+        "--skip-multi-agent", action="store_true", help="leave the multiagent block as it is"
+    )
+    parser.add_argument(
+        "--multi-agent-run",
+        type=Path,
+        help="a finished `cppo train --config configs/cppo_multi_agent.toml` run to reuse",
+    )
     args = parser.parse_args(argv)
     when = stamp()
     blocks = {}
@@ -259,6 +330,8 @@ def main(argv: list[str] | None = None) -> int:
             blocks["results"] = results_block(reproduce(Path(tmp) / "reproduction"), when)
     if args.studies:
         blocks["curriculum"] = curriculum_block(args.studies, when, write=not args.dry_run)
+    if not args.skip_multi_agent:
+        blocks["multiagent"] = multi_agent_block(args.multi_agent_run, when, not args.dry_run)
     if args.dry_run:
         for name, body in blocks.items():
             print(f"<!-- figures:{name} -->\n{body}\n<!-- /figures:{name} -->\n")

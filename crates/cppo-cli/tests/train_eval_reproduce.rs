@@ -186,6 +186,48 @@ fn train_stops_and_resumes_and_its_policy_evaluates() {
         2,
         "header and one row"
     );
+    // The same policy drives several vehicles at once: eval's cells and a rendered episode.
+    let o = cppo(&[
+        "eval",
+        "--policy",
+        policy.to_str().unwrap(),
+        "--controlled-vehicles",
+        "2-3",
+        "--vehicles",
+        "0,2",
+        "--episodes",
+        "3",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let cells = v["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 4, "2 agent counts × 2 traffic counts");
+    for c in cells {
+        let k = c["agents"].as_u64().unwrap();
+        let outcomes: u64 = [
+            "agent_success",
+            "agent_collision",
+            "agent_timeout",
+            "agent_offroad",
+        ]
+        .iter()
+        .map(|f| c[*f].as_u64().unwrap())
+        .sum();
+        assert_eq!(outcomes, 3 * k);
+    }
+    let gif = dir.join("two.gif");
+    let o = cppo(&[
+        "render",
+        "--policy",
+        policy.to_str().unwrap(),
+        "--controlled-vehicles",
+        "2",
+        "--out",
+        gif.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::metadata(&gif).unwrap().len() > 0);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

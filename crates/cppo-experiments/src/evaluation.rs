@@ -132,8 +132,11 @@ pub fn load_policy(dir: &Path, task: &TaskConfig) -> Result<Policy, ExperimentEr
         ));
     }
     let policy = Policy::load(dir)?;
-    let env =
-        TaskVecEnv::new(task, 1).map_err(|e| ExperimentError::config("task", e.to_string()))?;
+    // The shapes of one agent's rows: the same with any number of controlled vehicles.
+    let mut one_agent = task.clone();
+    one_agent.scenario.controlled_vehicles = 1;
+    let env = TaskVecEnv::new(&one_agent, 1)
+        .map_err(|e| ExperimentError::config("task", e.to_string()))?;
     policy.check_env(&env)?;
     Ok(policy)
 }

@@ -4,7 +4,8 @@
 //! * its mean validation success (over `validation.vehicles`, validation seeds only) is at
 //!   least the best so far (a tie goes to the later, longer-trained policy), and
 //! * it succeeds in every one of `validation.empty_road_episodes` greedy episodes on the empty
-//!   road (N_sv = 0, validation seeds). The regular validation's 50 empty-road episodes cannot
+//!   road (N_sv = 0, validation seeds; in a multi-agent run with its K vehicles, every one of
+//!   which must arrive). The regular validation's 50 empty-road episodes cannot
 //!   see a policy that leaves the road in 0.4 % of them; this check runs only for candidates,
 //!   so it costs little.
 //!
@@ -17,6 +18,7 @@ use crate::batch_evaluation::evaluate_policy;
 use crate::error::ExperimentError;
 use crate::evaluation::POLICY_TASK_FILE;
 use crate::experiment_config::ExperimentConfig;
+use crate::multi_agent_evaluation::evaluate_multi_agent;
 use crate::run_dir::{remove_dir_if_present, rename, write_text, EXPERIMENT_FILE};
 use crate::run_logs::ValidationPoint;
 use crate::task_vec_env::TaskVecEnv;
@@ -68,6 +70,21 @@ fn passes_empty_road(
 ) -> Result<bool, ExperimentError> {
     if episodes == 0 {
         return Ok(true);
+    }
+    let agents = cfg.task.scenario.controlled_vehicles;
+    if agents > 1 {
+        // A multi-agent run's policy drives its K vehicles: every one must arrive.
+        let mut policy = Policy::from_trainer(trainer);
+        let rep = evaluate_multi_agent(
+            &mut policy,
+            &cfg.task,
+            &[agents],
+            &[0],
+            episodes,
+            cfg.validation.seed,
+        )
+        .map_err(|e| ExperimentError::config("validation", e.to_string()))?;
+        return Ok(rep.cells.iter().all(|c| c.all_arrived == c.episodes));
     }
     let policy = Policy::from_trainer(trainer);
     let rep = evaluate_policy(

@@ -50,3 +50,16 @@ fn the_baselines_share_cppo_budget_task_and_hyper_parameters() {
         );
     }
 }
+
+#[test]
+fn the_multi_agent_config_is_cppo_with_two_controlled_vehicles() {
+    let path = configs_dir().join("cppo_multi_agent.toml");
+    let mut shipped = ExperimentConfig::from_toml_file(&path).unwrap();
+    shipped.validate().unwrap();
+    assert_eq!(shipped.task.scenario.controlled_vehicles, 2);
+    assert_eq!(shipped.method, "cppo_multi_agent");
+    // Everything else is CPPO's: the curriculum, clipping, PPO settings and budgets.
+    shipped.method = "cppo".into();
+    shipped.task.scenario.controlled_vehicles = 1;
+    assert_eq!(shipped, Method::Cppo.config());
+}

@@ -31,7 +31,7 @@ def blocks(text: str, lang: str) -> list[str]:
 
 def test_the_readme_is_a_front_page():
     # A front page: the two commands, the figures, the switch from highway-env, the CLI table.
-    assert len(README.splitlines()) <= 160
+    assert len(README.splitlines()) <= 175
     assert "./target/release/cppo reproduce\n" in README
     assert "bash .ci/test\n" in README
 
@@ -60,7 +60,8 @@ def test_python_blocks_run(tmp_path, title):
 
 def test_every_figure_block_is_stamped():
     found = list(readme_figures.BLOCK.finditer(README))
-    assert {m.group("name") for m in found} == {"speed", "results", "dropin", "curriculum"}
+    names = {m.group("name") for m in found}
+    assert names == {"speed", "results", "dropin", "curriculum", "multiagent"}
     for m in found:
         assert re.search(r"commit `[0-9a-f]{7,}`", m.group("body")), m.group("name")
         assert re.search(r"\d{4}-\d{2}-\d{2} \d{2}:\d{2} UTC", m.group("body")), m.group("name")
@@ -98,6 +99,18 @@ def test_dropin_block_lists_each_id_beside_highway_env():
     assert "| `intersection-v1` (dynamical bicycle) | 12.0 k | not measured | – |" in block
     assert "Lidar" not in block and "| `intersection-v0` |" not in block
     assert "commit `abc1234`" in block
+
+
+def test_multi_agent_block_reads_the_evaluation():
+    cell = {"all_arrived_pct": 90.0, "agent_success_pct": 95.5}
+    report = {
+        "cells": [{"agents": 2, "n_sv": n, **cell} for n in (0, 2, 4, 6)]
+        + [{"agents": 3, "n_sv": 4, "all_arrived_pct": 70.0, "agent_success_pct": 88.0}]
+    }
+    block = readme_figures.multi_agent_lines(report, "commit `abc1234`, 2026-12-22 10:00 UTC")
+    assert "| 2 | 90.0 / 90.0 / 90.0 / 90.0 | 95.5 |" in block
+    assert "| 3 | 70.0 | 88.0 |" in block
+    assert "docs/multi_agent.gif" in block and "commit `abc1234`" in block
 
 
 def test_training_times_read_table_ii():
