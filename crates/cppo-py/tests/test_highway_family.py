@@ -255,3 +255,36 @@ def test_pettingzoo_refuses_single_agent_types():
 
     with pytest.raises(ValueError, match="MultiAgentAction"):
         IntersectionParallelEnv(config={"action": {"type": "DiscreteMetaAction"}})
+
+
+def test_bad_multi_agent_input_is_a_clear_error():
+    env = gym.make("cppo/intersection-multi-agent-v0").unwrapped
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="tuple of 2 actions"):
+        env.step(1)
+    with pytest.raises(ValueError, match="tuple of 2 actions"):
+        env.step((1, 1, 1))
+    with pytest.raises(ValueError, match="out of range"):
+        env.step((1, 9))
+    vec = gym.make_vec("cppo/intersection-multi-agent-v0", num_envs=2)
+    vec.reset(seed=0)
+    with pytest.raises(ValueError, match="tuple of 2 arrays"):
+        vec.step(np.zeros(2, dtype=np.int64))
+    with pytest.raises(ValueError, match=r"actions\[1\]"):
+        vec.step((np.zeros(2, dtype=np.int64), np.zeros(3, dtype=np.int64)))
+    cont = gym.make("cppo/intersection-v1").unwrapped
+    cont.reset(seed=0)
+    with pytest.raises(ValueError):
+        cont.step(np.array([np.nan, 0.0], dtype=np.float32))
+
+
+def test_pettingzoo_bad_actions_name_the_agents():
+    pytest.importorskip("pettingzoo")
+    from cppo.pettingzoo import IntersectionParallelEnv
+
+    env = IntersectionParallelEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="missing"):
+        env.step({"agent_0": 1})
+    with pytest.raises(ValueError, match="unknown or finished"):
+        env.step({"agent_0": 1, "agent_1": 1, "agent_7": 1})
