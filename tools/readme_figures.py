@@ -114,13 +114,11 @@ def speed_block(rows: list[dict], when: str) -> str:
     return "\n".join(lines)
 
 
-#: The drop-in rows of the README (the rest are in `python -m cppo.bench`'s output): three
-#: types of intersection-v0, then each other id at its defaults (multi-agent-v1 is v0 in a
+#: The drop-in rows of the README (the other observation and action types are in `python -m
+#: cppo.bench`'s output): each id at its defaults (multi-agent-v1 is multi-agent-v0 in a
 #: wrapper that re-reads the info).
 DROPIN_ROWS = {
     "intersection-v0 Kinematics": "`intersection-v0`",
-    "intersection-v0 OccupancyGrid": "`intersection-v0`, `OccupancyGrid`",
-    "intersection-v0 ContinuousAction": "`intersection-v0`, `ContinuousAction`",
     "intersection-v1": "`intersection-v1` (dynamical bicycle)",
     "intersection-v2": "`intersection-v2`",
     "intersection-multi-agent-v0": "`intersection-multi-agent-v0` (2 vehicles)",

@@ -81,7 +81,7 @@ def test_dropin_block_lists_each_id_beside_highway_env():
     rows = [
         {"scenario": "intersection-v0", "via": "python", "agent_steps_per_s": 1},
         {
-            "scenario": "intersection-v0 OccupancyGrid",
+            "scenario": "intersection-v0 Kinematics",
             "agent_steps_per_s": 9000,
             "highway_env_steps_per_s": 9.0,
             "speedup_over_highway_env": 1000.0,
@@ -95,9 +95,9 @@ def test_dropin_block_lists_each_id_beside_highway_env():
         {"scenario": "intersection-v0 LidarObservation", "agent_steps_per_s": 5},
     ]
     block = readme_figures.dropin_block(rows, "commit `abc1234`, 2026-12-22 10:00 UTC")
-    assert "| `intersection-v0`, `OccupancyGrid` | 9.0 k | 9.0 | 1,000 |" in block
+    assert "| `intersection-v0` | 9.0 k | 9.0 | 1,000 |" in block
     assert "| `intersection-v1` (dynamical bicycle) | 12.0 k | not measured | – |" in block
-    assert "Lidar" not in block and "| `intersection-v0` |" not in block
+    assert "Lidar" not in block
     assert "commit `abc1234`" in block
 
 
