@@ -31,7 +31,7 @@ def blocks(text: str, lang: str) -> list[str]:
 
 def test_the_readme_is_a_front_page():
     # A front page: the two commands, the figures, the switch from highway-env, the CLI table.
-    assert len(README.splitlines()) <= 175
+    assert len(README.splitlines()) <= 170
     assert "./target/release/cppo reproduce\n" in README
     assert "bash .ci/test\n" in README
 
