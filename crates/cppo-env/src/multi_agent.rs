@@ -23,14 +23,14 @@ use crate::env::{StepInfo, SUCCESS_EXIT_DISTANCE_M};
 use crate::observation::{Goal, ObservationBuilder, ObservedVehicle};
 use crate::outcome::Outcome;
 use crate::reward::{reward, RewardInputs};
-use crate::scenario_world::{empty_world, node, place_scenario, EGO_ID};
+use crate::scenario_world::{empty_world, place_ego, place_scenario, EGO_ID};
 use crate::spawn::{draw_ego, draw_scenario, EgoSpawn, Scenario};
 use crate::wrecks::{record_crashes, tow_wrecks};
 use cppo_sim::math::Vec2;
 use cppo_sim::road::network::NodeId;
-use cppo_sim::vehicle::controller::{plan_route_to, MetaAction};
+use cppo_sim::vehicle::controller::MetaAction;
 use cppo_sim::vehicle::kinematics::on_road;
-use cppo_sim::vehicle::{Vehicle, VehicleParams};
+use cppo_sim::vehicle::Vehicle;
 use cppo_sim::world::World;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
@@ -252,7 +252,7 @@ impl MultiAgentTaskEnv {
         for (k, spawn) in others.iter().enumerate() {
             let arm = k as u8 + 1;
             let id = n_sv + 1 + k as u32;
-            let goal_nodes = self.place_agent(id, arm, spawn);
+            let goal_nodes = place_ego(&mut self.world, id, arm, spawn, &self.cfg.ego);
             self.agents.push(Agent {
                 id,
                 arm,
@@ -272,40 +272,6 @@ impl MultiAgentTaskEnv {
         self.steps = 0;
         self.observe(obs);
         Ok(())
-    }
-
-    /// Agent `id` on approach `arm` as the task places its ego on the south one; returns the
-    /// nodes of its goal exit road.
-    fn place_agent(&mut self, id: u32, arm: u8, spawn: &EgoSpawn) -> (NodeId, NodeId) {
-        let net = &self.world.network;
-        let lane_index = net
-            .lane_index(&format!("o{arm}"), &format!("ir{arm}"), spawn.lane)
-            .expect("approach lanes exist");
-        let lane = net.lane(lane_index);
-        let e = &self.cfg.ego;
-        let params = VehicleParams {
-            max_steering_rad: e.max_steering_deg.to_radians(),
-            max_accel_mps2: e.max_accel_mps2,
-            ..VehicleParams::HIGHWAY_ENV
-        };
-        let mut v = Vehicle::ego(
-            id,
-            net,
-            lane.position(spawn.s_m, 0.0),
-            lane.heading_at(spawn.s_m),
-            spawn.speed_mps,
-            None,
-            &e.target_speeds_mps,
-            params,
-        );
-        let exit_arm = (spawn.goal.exit.arm() + arm) % 4;
-        let goal_nodes = (
-            node(net, &format!("il{exit_arm}")),
-            node(net, &format!("o{exit_arm}")),
-        );
-        plan_route_to(&mut v, net, goal_nodes.1, Some(spawn.goal.lane));
-        self.world.vehicles.push(v);
-        goal_nodes
     }
 
     fn is_central(&self, v: &Vehicle) -> bool {
@@ -517,6 +483,7 @@ impl MultiAgentTaskEnv {
 mod tests {
     use super::*;
     use crate::env::TaskEnv;
+    use crate::scenario_world::node;
 
     #[test]
     fn one_agent_plays_the_tasks_episode() {

@@ -95,9 +95,24 @@ pub(crate) fn place_scenario(
         w.vehicles.push(v);
     }
     let ego = scenario.ego.expect("draw_scenario always places the ego");
+    let goal_nodes = place_ego(w, EGO_ID, 0, &ego, ego_cfg);
+    (ego.goal, goal_nodes)
+}
+
+/// Appends a controlled vehicle `id` drawn as the ego is (`spawn`, `ego_cfg`'s actuator limits
+/// and target speeds) on approach `arm`, its goal exit turned by `arm` quarter turns, with its
+/// route to the goal lane. Returns the nodes of its goal exit road.
+pub(crate) fn place_ego(
+    w: &mut World,
+    id: u32,
+    arm: u8,
+    spawn: &crate::spawn::EgoSpawn,
+    ego_cfg: &EgoConfig,
+) -> (NodeId, NodeId) {
+    let net = &w.network;
     let lane_index = net
-        .lane_index("o0", "ir0", ego.lane)
-        .expect("south approach lanes exist");
+        .lane_index(&format!("o{arm}"), &format!("ir{arm}"), spawn.lane)
+        .expect("approach lanes exist");
     let lane = net.lane(lane_index);
     let params = VehicleParams {
         max_steering_rad: ego_cfg.max_steering_deg.to_radians(),
@@ -105,22 +120,22 @@ pub(crate) fn place_scenario(
         ..VehicleParams::HIGHWAY_ENV
     };
     let mut v = Vehicle::ego(
-        EGO_ID,
+        id,
         net,
-        lane.position(ego.s_m, 0.0),
-        lane.heading_at(ego.s_m),
-        ego.speed_mps,
+        lane.position(spawn.s_m, 0.0),
+        lane.heading_at(spawn.s_m),
+        spawn.speed_mps,
         None,
         &ego_cfg.target_speeds_mps,
         params,
     );
-    let arm = ego.goal.exit.arm();
+    let exit_arm = (spawn.goal.exit.arm() + arm) % 4;
     let goal_nodes = (
-        node(net, &format!("il{arm}")),
-        node(net, &format!("o{arm}")),
+        node(net, &format!("il{exit_arm}")),
+        node(net, &format!("o{exit_arm}")),
     );
-    plan_route_to(&mut v, net, goal_nodes.1, Some(ego.goal.lane));
+    plan_route_to(&mut v, net, goal_nodes.1, Some(spawn.goal.lane));
     // highway-env appends the ego after the traffic; the order matters for collisions.
     w.vehicles.push(v);
-    (ego.goal, goal_nodes)
+    goal_nodes
 }

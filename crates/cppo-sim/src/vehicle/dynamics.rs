@@ -21,7 +21,7 @@
 
 use crate::math::{fused_mul_add, Vec2};
 use crate::road::network::RoadNetwork;
-use crate::vehicle::kinematics::{clip_action, update_lane};
+use crate::vehicle::kinematics::{clip_action, predict_constant_steering_with, update_lane};
 use crate::vehicle::{IdmParams, LowLevelAction, Vehicle, VehicleKind, VehicleParams};
 
 /// `BicycleVehicle.MASS` (kg).
@@ -142,17 +142,7 @@ pub fn step(v: &mut Vehicle, dt: f64, network: &RoadNetwork) {
 /// zero acceleration and takes RK4 steps of the differences of `times_s`; the pose after each
 /// goes to `out`.
 pub fn predict_constant_steering(v: &Vehicle, times_s: &[f64], out: &mut [(Vec2, f64)]) {
-    let mut copy = v.clone();
-    copy.action = LowLevelAction {
-        steering_rad: v.action.steering_rad,
-        acceleration_mps2: 0.0,
-    };
-    let mut previous_s = 0.0;
-    for (pose, &t) in out.iter_mut().zip(times_s) {
-        step_body(&mut copy, t - previous_s);
-        previous_s = t;
-        *pose = (copy.position, copy.heading);
-    }
+    predict_constant_steering_with(v, times_s, out, step_body);
 }
 
 impl Vehicle {

@@ -88,6 +88,20 @@ pub fn step_body(v: &mut Vehicle, dt: f64) -> StepOutcome {
 /// the differences of `times_s` (`np.diff` with a leading 0); the lane updates of those steps
 /// change no pose, so they are skipped. The pose after each step goes to `out`.
 pub fn predict_constant_steering(v: &Vehicle, times_s: &[f64], out: &mut [(Vec2, f64)]) {
+    predict_constant_steering_with(v, times_s, out, |copy, dt| {
+        step_body(copy, dt);
+    });
+}
+
+/// `Vehicle.predict_trajectory_constant_speed` with the class's own `step` (`step_body`: the
+/// pose update without the lane update): a copy holding its steering at zero acceleration,
+/// stepped by the differences of `times_s`.
+pub fn predict_constant_steering_with(
+    v: &Vehicle,
+    times_s: &[f64],
+    out: &mut [(Vec2, f64)],
+    step_body: impl Fn(&mut Vehicle, f64),
+) {
     let mut copy = v.clone();
     copy.action = LowLevelAction {
         steering_rad: v.action.steering_rad,
