@@ -22,7 +22,7 @@
 use crate::math::{fused_mul_add, Vec2};
 use crate::road::network::RoadNetwork;
 use crate::vehicle::kinematics::{clip_action, predict_constant_steering_with, update_lane};
-use crate::vehicle::{IdmParams, LowLevelAction, Vehicle, VehicleKind, VehicleParams};
+use crate::vehicle::{LowLevelAction, Vehicle, VehicleKind, VehicleParams};
 
 /// `BicycleVehicle.MASS` (kg).
 pub const MASS_KG: f64 = 1.0;
@@ -157,18 +157,9 @@ impl Vehicle {
         speed: f64,
         params: VehicleParams,
     ) -> Vehicle {
-        let mut v = Vehicle::new(
-            id,
-            VehicleKind::Bicycle,
-            network,
-            position,
-            heading,
-            speed,
-            params,
-            IdmParams::default(),
-        );
-        v.target_speed = 0.0;
-        v.target_speed_before_yield = 0.0;
+        // A plain `Vehicle` with the dynamical state (which starts at rest laterally).
+        let mut v = Vehicle::commanded(id, network, position, heading, speed, params);
+        v.kind = VehicleKind::Bicycle;
         v
     }
 }
